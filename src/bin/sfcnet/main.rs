@@ -1,0 +1,177 @@
+//! The `sfcnet` command-line tool.
+
+mod bench;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use sfcnet::detect::{ClassicDetector, ClassicParams, Threshold, detect_cloud};
+use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
+
+#[derive(Parser)]
+#[command(
+    name = "sfcnet",
+    version,
+    about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.",
+    long_about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.\n\nEvery point gets a sharp/smooth label and a sharpness score; sharp points get a displacement that moves them onto their crease. Reads PLY, PCD, XYZ and OBJ; writes PLY, PCD and XYZ.\n\nStart with:  sfcnet detect examples/data/part.ply -o part_features.ply"
+)]
+struct Cli {
+    /// Print nothing but errors; no progress bars.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Method {
+    /// Covariance analysis of k-nearest neighbourhoods (no trained model needed).
+    Classic,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum FormatArg {
+    Ply,
+    Pcd,
+    Xyz,
+    Obj,
+}
+
+impl From<FormatArg> for Format {
+    fn from(f: FormatArg) -> Format {
+        match f {
+            FormatArg::Ply => Format::Ply,
+            FormatArg::Pcd => Format::Pcd,
+            FormatArg::Xyz => Format::Xyz,
+            FormatArg::Obj => Format::Obj,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Label every point sharp or smooth and write the annotated cloud.
+    ///
+    /// The output has the input's points in input order and coordinates, with vertex properties
+    /// sharp (0/1), sharpness (0..1), dx dy dz (displacement onto the crease, input units) and
+    /// red green blue (sharp red, others grey), so it opens coloured in MeshLab or CloudCompare.
+    Detect {
+        /// Input cloud (.ply .pcd .xyz .txt .obj).
+        input: PathBuf,
+        /// Output cloud (.ply recommended; .pcd keeps an organised input's grid).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// Detection method.
+        #[arg(long, value_enum, default_value = "classic")]
+        method: Method,
+        /// Fixed sharpness threshold in [0,1]; without it an adaptive threshold is used.
+        #[arg(long)]
+        threshold: Option<f32>,
+        /// Neighbours per point for covariance analysis.
+        #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+        k: usize,
+        /// Also write the consolidated cloud (every point, sharp ones moved onto their crease).
+        #[arg(long)]
+        consolidated: Option<PathBuf>,
+        /// Input format, when the extension does not tell it.
+        #[arg(long, value_enum)]
+        input_format: Option<FormatArg>,
+        /// Output format, when the extension does not tell it.
+        #[arg(long, value_enum)]
+        output_format: Option<FormatArg>,
+        /// Write text (PLY/PCD ascii) instead of binary.
+        #[arg(long)]
+        ascii: bool,
+    },
+    /// Print a cloud's size, bounds, attributes and format.
+    Info {
+        /// Input cloud.
+        input: PathBuf,
+        /// Input format, when the extension does not tell it.
+        #[arg(long, value_enum)]
+        input_format: Option<FormatArg>,
+    },
+    /// Time file I/O, kNN and the classic detector; prints a table of medians.
+    Bench {
+        /// Largest cloud size to time (the table uses 10k, 100k and 1M up to this).
+        #[arg(long, default_value_t = 1_000_000)]
+        max_points: usize,
+        /// Repetitions per measurement (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+    },
+}
+
+fn run(cli: Cli) -> Result<(), String> {
+    if let Some(t) = cli.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("--threads: {e}"))?;
+    }
+    match cli.command {
+        Command::Detect { input, output, method, threshold, k, consolidated, input_format, output_format, ascii } => {
+            let cloud = read_cloud(&input, input_format.map(Into::into)).map_err(|e| e.to_string())?;
+            let threshold = match threshold {
+                Some(t) => Threshold::Fixed(t),
+                None => Threshold::default(),
+            };
+            let detector = match method {
+                Method::Classic => ClassicDetector::new(ClassicParams { k, threshold }),
+            };
+            let spin = sfcnet::progress::spinner("detecting", cli.quiet);
+            let features =
+                detect_cloud(cloud.positions(), &detector).map_err(|e| format!("{}: {e}", input.display()))?;
+            spin.finish_and_clear();
+            let opts = WriteOptions { ascii, big_endian: false };
+            let out_fmt = output_format.map(Into::into);
+            let annotated = sfcnet::output::annotate(&cloud, &features).map_err(|e| e.to_string())?;
+            write_cloud(&output, &annotated, out_fmt, opts).map_err(|e| e.to_string())?;
+            if let Some(path) = consolidated {
+                let moved = sfcnet::output::annotate_consolidated(&cloud, &features).map_err(|e| e.to_string())?;
+                write_cloud(&path, &moved, out_fmt, opts).map_err(|e| e.to_string())?;
+            }
+            if !cli.quiet {
+                let n = features.detection.len();
+                let s = features.detection.sharp_count();
+                println!(
+                    "{}: {s} of {n} points sharp ({:.1}%), written to {}",
+                    input.display(),
+                    100.0 * s as f64 / n as f64,
+                    output.display()
+                );
+            }
+            Ok(())
+        }
+        Command::Info { input, input_format } => {
+            let fmt = input_format.map(Format::from).or_else(|| Format::from_path(&input));
+            let cloud = read_cloud(&input, fmt).map_err(|e| e.to_string())?;
+            let (lo, hi) = cloud.bounds().ok_or("empty cloud")?;
+            println!("file:       {}", input.display());
+            println!("format:     {}", fmt.map_or("?", Format::name));
+            println!("points:     {}", cloud.len());
+            println!("bounds:     min [{} {} {}]  max [{} {} {}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+            println!("normals:    {}", if cloud.normals().is_some() { "yes" } else { "no" });
+            if let Some(g) = cloud.grid() {
+                println!("organised:  {} x {} ({} invalid points skipped)", g.width, g.height, g.skipped());
+            }
+            let attrs: Vec<String> =
+                cloud.attributes().iter().map(|a| format!("{} ({:?})", a.name(), a.scalar())).collect();
+            println!("attributes: {}", if attrs.is_empty() { "none".into() } else { attrs.join(", ") });
+            Ok(())
+        }
+        Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! Sharp-feature detectors and the interface they share.
+//!
+//! A [`Detector`] works in the normalised frame (see [`crate::normalize`]): it receives points in
+//! [-1,1]^3 and returns, per point, a sharp label, a sharpness score in [0,1] and a displacement
+//! towards the crease (zero for detectors that do not displace). [`detect_cloud`] wraps any
+//! detector so that callers pass and receive the user's own coordinates.
+
+pub mod classic;
+
+use thiserror::Error;
+
+use crate::consolidate::consolidate;
+use crate::neighbors::NeighborError;
+use crate::normalize::{Normalization, NormalizeError};
+
+pub use classic::{ClassicDetector, ClassicParams, Threshold};
+
+/// Errors of detection.
+#[derive(Debug, Error, PartialEq)]
+pub enum DetectError {
+    /// Neighbourhoods could not be built.
+    #[error(transparent)]
+    Neighbors(#[from] NeighborError),
+    /// The cloud could not be normalised.
+    #[error(transparent)]
+    Normalize(#[from] NormalizeError),
+    /// A parameter is out of its range.
+    #[error("invalid parameter {name}: {reason}")]
+    Parameter {
+        /// The parameter.
+        name: &'static str,
+        /// Why it is invalid.
+        reason: String,
+    },
+    /// The cloud is too small for the method.
+    #[error("the cloud has {got} points; the method needs at least {need}")]
+    TooSmall {
+        /// Points given.
+        got: usize,
+        /// Points needed.
+        need: usize,
+    },
+}
+
+/// Per-point output of a detector.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detection {
+    /// Whether each point is near a sharp feature.
+    pub sharp: Vec<bool>,
+    /// Sharpness in [0,1] (higher is sharper); `sharp` is this score against a threshold.
+    pub score: Vec<f32>,
+    /// Displacement that moves a sharp point onto its crease; zero for smooth points.
+    pub displacement: Vec<[f32; 3]>,
+}
+
+impl Detection {
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.sharp.len()
+    }
+
+    /// Whether there is no point.
+    pub fn is_empty(&self) -> bool {
+        self.sharp.is_empty()
+    }
+
+    /// Number of sharp points.
+    pub fn sharp_count(&self) -> usize {
+        self.sharp.iter().filter(|&&s| s).count()
+    }
+}
+
+/// A sharp-feature detector working on normalised points.
+pub trait Detector: Sync {
+    /// A short name for logs and metadata (`classic`, `learned`).
+    fn name(&self) -> &str;
+
+    /// Labels, scores and displaces `points`, which are in the normalised frame.
+    ///
+    /// # Errors
+    /// [`DetectError`] for clouds the method cannot handle or invalid parameters.
+    fn detect(&self, points: &[[f32; 3]]) -> Result<Detection, DetectError>;
+}
+
+/// A detection expressed in the user's coordinates, with the consolidated positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Features {
+    /// Labels, scores and displacements (displacements in input units).
+    pub detection: Detection,
+    /// Every input point, sharp ones moved by their displacement (input units).
+    pub consolidated: Vec<[f32; 3]>,
+    /// The transform that was used to normalise the input.
+    pub normalization: Normalization,
+}
+
+/// Normalises `points`, runs `detector`, and maps the answer back to the input's coordinates.
+///
+/// # Example
+/// ```
+/// use sfcnet::detect::{detect_cloud, ClassicDetector};
+/// let pts: Vec<[f32; 3]> = (0..200).map(|i| [(i % 20) as f32, (i / 20) as f32, 0.0]).collect();
+/// let f = detect_cloud(&pts, &ClassicDetector::default()).unwrap();
+/// assert_eq!(f.detection.len(), 200);
+/// assert_eq!(f.consolidated.len(), 200);
+/// ```
+pub fn detect_cloud(points: &[[f32; 3]], detector: &dyn Detector) -> Result<Features, DetectError> {
+    let norm = Normalization::fit(points)?;
+    let local = norm.apply_all(points);
+    let mut detection = detector.detect(&local)?;
+    for (d, &s) in detection.displacement.iter_mut().zip(&detection.sharp) {
+        *d = if s { norm.invert_vector(*d) } else { [0.0; 3] };
+    }
+    let consolidated = consolidate(points, &detection);
+    Ok(Features { detection, consolidated, normalization: norm })
+}

@@ -1,0 +1,218 @@
+//! Neighbourhoods: k-nearest and radius queries on a `kiddo` k-d tree, run in parallel with
+//! `rayon`, and farthest-point sampling.
+//!
+//! Conventions: a point's own index is part of its kNN result (it is at distance 0), so `k`
+//! neighbours mean the point and its `k - 1` closest others, as covariance analysis uses them.
+//! Asking for more neighbours than the cloud has returns the whole cloud (the effective `k` is
+//! reported). Ties are broken by index so results are deterministic.
+
+use std::num::NonZeroUsize;
+
+use kiddo::{ImmutableKdTree, SquaredEuclidean};
+use rand::{RngExt, SeedableRng};
+use rayon::prelude::*;
+use thiserror::Error;
+
+/// Errors of neighbourhood queries.
+#[derive(Debug, Error, PartialEq)]
+pub enum NeighborError {
+    /// The cloud has no point.
+    #[error("cannot build neighbourhoods on an empty cloud")]
+    Empty,
+    /// `k` is zero.
+    #[error("k must be at least 1")]
+    ZeroK,
+    /// A coordinate is NaN or infinite.
+    #[error("point {0} has a non-finite coordinate")]
+    NonFinite(usize),
+    /// The k-d tree could not be built.
+    #[error("k-d tree construction failed: {0}")]
+    Tree(String),
+    /// A radius is negative or not finite.
+    #[error("radius {0} must be finite and non-negative")]
+    BadRadius(f32),
+}
+
+/// A k-d tree over a cloud's positions.
+pub struct NeighborIndex {
+    tree: ImmutableKdTree<f32, 3>,
+    points: Vec<[f32; 3]>,
+}
+
+/// Fixed-`k` neighbourhoods of every query point, stored flat (`k` entries per query, nearest
+/// first).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Neighborhoods {
+    /// Neighbours per query (the requested `k`, clamped to the cloud size).
+    pub k: usize,
+    /// Neighbour indices, `k` per query.
+    pub indices: Vec<u32>,
+    /// Squared distances, `k` per query.
+    pub dist2: Vec<f32>,
+}
+
+impl Neighborhoods {
+    /// Number of queries.
+    pub fn len(&self) -> usize {
+        self.indices.len().checked_div(self.k).unwrap_or(0)
+    }
+
+    /// Whether there is no query.
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+
+    /// The neighbour indices of query `i`.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[i * self.k..(i + 1) * self.k]
+    }
+
+    /// The squared distances of query `i`'s neighbours.
+    pub fn dist2_of(&self, i: usize) -> &[f32] {
+        &self.dist2[i * self.k..(i + 1) * self.k]
+    }
+}
+
+fn sq(a: &[f32; 3], b: &[f32; 3]) -> f32 {
+    (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)
+}
+
+impl NeighborIndex {
+    /// Builds the index.
+    ///
+    /// # Errors
+    /// An empty cloud or a non-finite coordinate.
+    pub fn new(points: &[[f32; 3]]) -> Result<Self, NeighborError> {
+        if points.is_empty() {
+            return Err(NeighborError::Empty);
+        }
+        if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(NeighborError::NonFinite(i));
+        }
+        let tree = ImmutableKdTree::new_from_slice(points).map_err(|e| NeighborError::Tree(e.to_string()))?;
+        Ok(NeighborIndex { tree, points: points.to_vec() })
+    }
+
+    /// Number of indexed points.
+    pub fn len(&self) -> usize {
+        self.points.len()
+    }
+
+    /// Whether the index is empty (never true: construction rejects empty clouds).
+    pub fn is_empty(&self) -> bool {
+        self.points.is_empty()
+    }
+
+    /// The indexed points.
+    pub fn points(&self) -> &[[f32; 3]] {
+        &self.points
+    }
+
+    /// The `k` nearest indexed points to `q`, nearest first, ties by index, as `(index, d²)`.
+    pub fn knn_one(&self, q: &[f32; 3], k: usize) -> Vec<(u32, f32)> {
+        let k = k.min(self.points.len());
+        let Some(nz) = NonZeroUsize::new(k) else {
+            return Vec::new();
+        };
+        let mut res: Vec<(u32, f32)> = self
+            .tree
+            .query(q)
+            .nearest_n::<SquaredEuclidean<f32>>(nz)
+            .execute()
+            .into_iter()
+            .map(|r| (r.item, sq(q, &self.points[r.item as usize])))
+            .collect();
+        res.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        res
+    }
+
+    /// kNN of every indexed point (each point is its own first neighbour), in parallel.
+    ///
+    /// # Errors
+    /// `k == 0`.
+    pub fn knn_all(&self, k: usize) -> Result<Neighborhoods, NeighborError> {
+        self.knn(&self.points, k)
+    }
+
+    /// kNN of arbitrary query points, in parallel.
+    pub fn knn(&self, queries: &[[f32; 3]], k: usize) -> Result<Neighborhoods, NeighborError> {
+        if k == 0 {
+            return Err(NeighborError::ZeroK);
+        }
+        let k = k.min(self.points.len());
+        let mut indices = vec![0u32; queries.len() * k];
+        let mut dist2 = vec![0f32; queries.len() * k];
+        indices.par_chunks_mut(k).zip(dist2.par_chunks_mut(k)).zip(queries.par_iter()).for_each(|((idx, d2), q)| {
+            for (j, (i, d)) in self.knn_one(q, k).into_iter().enumerate() {
+                idx[j] = i;
+                d2[j] = d;
+            }
+        });
+        Ok(Neighborhoods { k, indices, dist2 })
+    }
+
+    /// All indexed points within `radius` of `q` (inclusive), nearest first, ties by index.
+    pub fn radius(&self, q: &[f32; 3], radius: f32) -> Result<Vec<(u32, f32)>, NeighborError> {
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(NeighborError::BadRadius(radius));
+        }
+        let r2 = radius * radius;
+        let mut res: Vec<(u32, f32)> = self
+            .tree
+            .query(q)
+            .within::<SquaredEuclidean<f32>>(r2)
+            .execute()
+            .into_iter()
+            .map(|r| (r.item, sq(q, &self.points[r.item as usize])))
+            .filter(|&(_, d)| d <= r2)
+            .collect();
+        res.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        Ok(res)
+    }
+}
+
+/// Farthest-point sampling: `m` indices, the first drawn by `seed`, each next one the point
+/// farthest from those chosen (ties to the lowest index). `m` is clamped to the cloud size.
+/// O(n·m) time, O(n) memory; the distance update runs in parallel.
+///
+/// # Example
+/// ```
+/// let pts = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [1.0, 0.0, 0.0]];
+/// let s = sfcnet::neighbors::farthest_point_sampling(&pts, 2, 7);
+/// assert_eq!(s.len(), 2);
+/// ```
+pub fn farthest_point_sampling(points: &[[f32; 3]], m: usize, seed: u64) -> Vec<usize> {
+    let n = points.len();
+    let m = m.min(n);
+    if m == 0 {
+        return Vec::new();
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let first = rng.random_range(0..n);
+    let mut chosen = Vec::with_capacity(m);
+    chosen.push(first);
+    // Chosen points hold -inf so that they are never chosen again, even among duplicates.
+    let mut d = vec![f32::INFINITY; n];
+    d[first] = f32::NEG_INFINITY;
+    let mut last = first;
+    while chosen.len() < m {
+        let lp = points[last];
+        let (best, _) = d
+            .par_iter_mut()
+            .enumerate()
+            .map(|(i, di)| {
+                *di = di.min(sq(&points[i], &lp));
+                (i, *di)
+            })
+            .reduce(
+                || (usize::MAX, f32::NEG_INFINITY),
+                |a, b| {
+                    if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) { b } else { a }
+                },
+            );
+        d[best] = f32::NEG_INFINITY;
+        chosen.push(best);
+        last = best;
+    }
+    chosen
+}

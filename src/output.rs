@@ -1,0 +1,49 @@
+//! The shape of results on disk: the input cloud annotated with the detection, as
+//! `sfcnet detect` writes it and MeshLab or CloudCompare open it.
+//!
+//! Vertex properties, in order: `x y z` (input position, input coordinates), `nx ny nz` when
+//! the input had normals, the input's own extra attributes, then `sharp` (uchar 0/1),
+//! `sharpness` (float in [0,1]), `dx dy dz` (float displacement in input units, zero where not
+//! sharp) and `red green blue` (uchar: sharp points red, others grey). Input attributes with
+//! one of these names are replaced.
+
+use crate::cloud::{Attribute, CloudError, PointCloud};
+use crate::detect::Features;
+
+/// Colour of sharp points.
+pub const SHARP_RGB: [u8; 3] = [220, 30, 30];
+/// Colour of smooth points.
+pub const SMOOTH_RGB: [u8; 3] = [170, 170, 170];
+
+/// The names of the attributes that [`annotate`] adds.
+pub const DETECTION_ATTRIBUTES: [&str; 8] = ["sharp", "sharpness", "dx", "dy", "dz", "red", "green", "blue"];
+
+/// `input` with the detection attributes added (positions unchanged).
+///
+/// # Errors
+/// When `features` does not have one entry per point of `input`.
+pub fn annotate(input: &PointCloud, features: &Features) -> Result<PointCloud, CloudError> {
+    let d = &features.detection;
+    let mut out = input.clone();
+    for name in DETECTION_ATTRIBUTES {
+        out.remove_attribute(name);
+    }
+    let col = |c: usize| -> Vec<u8> { d.sharp.iter().map(|&s| if s { SHARP_RGB[c] } else { SMOOTH_RGB[c] }).collect() };
+    out.add_attribute(Attribute::from_u8("sharp", d.sharp.iter().map(|&s| s as u8).collect()))?;
+    out.add_attribute(Attribute::from_f32("sharpness", &d.score))?;
+    for (a, name) in ["dx", "dy", "dz"].into_iter().enumerate() {
+        let v: Vec<f32> = d.displacement.iter().map(|v| v[a]).collect();
+        out.add_attribute(Attribute::from_f32(name, &v))?;
+    }
+    for (c, name) in ["red", "green", "blue"].into_iter().enumerate() {
+        out.add_attribute(Attribute::from_u8(name, col(c)))?;
+    }
+    Ok(out)
+}
+
+/// [`annotate`], with the positions replaced by the consolidated ones.
+pub fn annotate_consolidated(input: &PointCloud, features: &Features) -> Result<PointCloud, CloudError> {
+    let mut out = annotate(input, features)?;
+    out.set_positions(features.consolidated.clone())?;
+    Ok(out)
+}
