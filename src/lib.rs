@@ -25,6 +25,7 @@ pub mod consolidate;
 pub mod detect;
 pub mod io;
 pub mod mesh;
+pub mod metrics;
 pub mod neighbors;
 pub mod normalize;
 pub mod output;

@@ -34,13 +34,13 @@ pub enum Threshold {
 }
 
 /// Default neighbourhood size.
-pub const DEFAULT_K: usize = 16;
+pub const DEFAULT_K: usize = 24;
 /// Default fixed threshold on the score.
-pub const DEFAULT_FIXED: f32 = 0.09;
+pub const DEFAULT_FIXED: f32 = 0.2;
 /// Default adaptive floor.
-pub const DEFAULT_FLOOR: f32 = 0.06;
+pub const DEFAULT_FLOOR: f32 = 0.15;
 /// Default adaptive spread.
-pub const DEFAULT_SPREAD: f32 = 3.0;
+pub const DEFAULT_SPREAD: f32 = 6.0;
 
 impl Default for Threshold {
     fn default() -> Self {
