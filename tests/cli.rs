@@ -1,0 +1,103 @@
+//! The `sfcnet` binary end to end.
+
+use std::path::Path;
+use std::process::Command;
+
+use sfcnet::io::read_cloud;
+
+fn sfcnet() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+}
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/data/part.ply");
+
+#[test]
+fn detect_writes_the_documented_ply() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("f.ply");
+    let cons = d.path().join("c.ply");
+    let st = sfcnet().args(["detect", EXAMPLE, "-o"]).arg(&out).arg("--consolidated").arg(&cons).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    // The header lists exactly the documented properties, in order.
+    let bytes = std::fs::read(&out).unwrap();
+    let head_end = bytes.windows(11).position(|w| w == b"end_header\n").unwrap();
+    let head = std::str::from_utf8(&bytes[..head_end]).unwrap();
+    let props: Vec<&str> = head.lines().filter(|l| l.starts_with("property")).collect();
+    assert_eq!(
+        props,
+        [
+            "property float x",
+            "property float y",
+            "property float z",
+            "property uchar sharp",
+            "property float sharpness",
+            "property float dx",
+            "property float dy",
+            "property float dz",
+            "property uchar red",
+            "property uchar green",
+            "property uchar blue"
+        ]
+    );
+    let input = read_cloud(Path::new(EXAMPLE), None).unwrap();
+    let got = read_cloud(&out, None).unwrap();
+    assert_eq!(got.positions(), input.positions(), "input order and coordinates");
+    let sharp = got.attribute("sharp").unwrap().to_f64();
+    let red = got.attribute("red").unwrap().to_f64();
+    let score = got.attribute("sharpness").unwrap().to_f64();
+    let n_sharp = sharp.iter().filter(|&&s| s == 1.0).count();
+    assert!(n_sharp > 100 && n_sharp < input.len() / 2, "{n_sharp}");
+    for i in 0..got.len() {
+        assert!(sharp[i] == 0.0 || sharp[i] == 1.0);
+        assert_eq!(red[i] == 220.0, sharp[i] == 1.0);
+        assert!((0.0..=1.0).contains(&score[i]));
+    }
+    assert_eq!(read_cloud(&cons, None).unwrap().len(), input.len());
+    // A fixed threshold of 1 marks nothing sharp (the score never exceeds 1).
+    let st = sfcnet().args(["detect", EXAMPLE, "--threshold", "1", "-q", "-o"]).arg(&out).status().unwrap();
+    assert!(st.success());
+    assert!(read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64().iter().all(|&s| s == 0.0));
+}
+
+#[test]
+fn detect_on_an_organised_pcd_keeps_the_grid() {
+    let d = tempfile::tempdir().unwrap();
+    // A 20×20 depth image of a folded sheet with a hole of NaN pixels.
+    let mut body = String::new();
+    for r in 0..20 {
+        for c in 0..20 {
+            if (5..8).contains(&r) && (5..8).contains(&c) {
+                body.push_str("nan nan nan\n");
+            } else {
+                let x = c as f32 / 19.0;
+                body.push_str(&format!("{x} {} {}\n", r as f32 / 19.0, (x - 0.5).abs()));
+            }
+        }
+    }
+    let inp = d.path().join("in.pcd");
+    std::fs::write(&inp, format!("FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 20\nHEIGHT 20\nDATA ascii\n{body}"))
+        .unwrap();
+    let out = d.path().join("out.pcd");
+    let st = sfcnet().args(["detect", "-q", "--ascii"]).arg(&inp).arg("-o").arg(&out).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("WIDTH 20\nHEIGHT 20\n") && text.contains("POINTS 400\n"));
+    let rows: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("DATA")).skip(1).collect();
+    assert_eq!(rows.len(), 400);
+    // A skipped pixel stays NaN and is labelled smooth (field 4 is `sharp`).
+    let hole: Vec<&str> = rows[5 * 20 + 6].split(' ').collect();
+    assert_eq!(&hole[..4], &["nan", "nan", "nan", "0"]);
+}
+
+#[test]
+fn info_and_errors() {
+    let o = sfcnet().args(["info", EXAMPLE]).output().unwrap();
+    let s = String::from_utf8(o.stdout).unwrap();
+    assert!(s.contains("points:     5000") && s.contains("format:     ply"), "{s}");
+    let o = sfcnet().args(["detect", "/nonexistent.ply", "-o", "/tmp/x.ply"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("error: /nonexistent.ply"));
+    let o = sfcnet().args(["detect", EXAMPLE, "--k", "1", "-o", "/tmp/x.ply"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("invalid parameter k"));
+}
