@@ -14,7 +14,6 @@
 //! The defaults are the values measured best in `docs/classic-detector.md`.
 
 use nalgebra::Matrix3;
-use rayon::prelude::*;
 
 use super::{DetectError, Detection, Detector};
 use crate::neighbors::NeighborIndex;
@@ -99,14 +98,13 @@ impl ClassicDetector {
 /// An empty cloud, non-finite coordinates, or `k == 0`.
 pub fn surface_variation_scores(points: &[[f32; 3]], k: usize) -> Result<Vec<f32>, DetectError> {
     let index = NeighborIndex::new(points)?;
-    let nb = index.knn_all(k)?;
-    Ok((0..points.len()).into_par_iter().map(|i| score_of(points, nb.of(i))).collect())
+    Ok(index.map_knn(points, k, |_, nb| score_of(points, nb))?)
 }
 
-fn score_of(points: &[[f32; 3]], nbrs: &[u32]) -> f32 {
+fn score_of(points: &[[f32; 3]], nbrs: &[(u32, f32)]) -> f32 {
     let n = nbrs.len() as f64;
     let mut mean = [0f64; 3];
-    for &j in nbrs {
+    for &(j, _) in nbrs {
         let p = points[j as usize];
         for a in 0..3 {
             mean[a] += p[a] as f64;
@@ -114,7 +112,7 @@ fn score_of(points: &[[f32; 3]], nbrs: &[u32]) -> f32 {
     }
     mean = mean.map(|m| m / n);
     let mut c = Matrix3::<f64>::zeros();
-    for &j in nbrs {
+    for &(j, _) in nbrs {
         let p = points[j as usize];
         let d = [p[0] as f64 - mean[0], p[1] as f64 - mean[1], p[2] as f64 - mean[2]];
         for r in 0..3 {

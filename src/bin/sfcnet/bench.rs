@@ -8,32 +8,6 @@ use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
 use sfcnet::neighbors::NeighborIndex;
 use sfcnet::shapes::{example_part, sample_union};
 
-/// Resets the kernel's peak-RSS counter so the next reading covers only what follows.
-fn reset_peak() {
-    let _ = std::fs::write("/proc/self/clear_refs", "5");
-}
-
-/// Peak resident memory since the last reset, in MiB (Linux; 0 elsewhere).
-fn peak_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
-fn rss_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmRSS:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
 struct Row {
     what: String,
     n: usize,
@@ -41,9 +15,9 @@ struct Row {
     extra_mib: f64,
 }
 
+/// Median wall time in ms, and the peak heap bytes allocated above the starting level (MiB).
 fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
-    let base = rss_mib();
-    reset_peak();
+    let base = crate::alloc::reset_peak();
     let mut t = Vec::with_capacity(repeat);
     for _ in 0..repeat {
         let s = Instant::now();
@@ -51,7 +25,8 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
         t.push(s.elapsed().as_secs_f64() * 1e3);
     }
     t.sort_by(f64::total_cmp);
-    (t[t.len() / 2], (peak_mib() - base).max(0.0))
+    let peak = crate::alloc::peak().saturating_sub(base);
+    (t[t.len() / 2], peak as f64 / (1024.0 * 1024.0))
 }
 
 pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> {
@@ -92,15 +67,21 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
         rows.push(Row { what: "kNN k=16 (build + query all)".into(), n, median_ms: t, extra_mib: m });
         pb.inc(1);
         let det = ClassicDetector::default();
+        let k = det.params.k;
         let (t, m) = time(repeat, || {
             det.detect(cloud).expect("bench detect");
         });
-        rows.push(Row { what: "classic detector k=16".into(), n, median_ms: t, extra_mib: m });
+        rows.push(Row {
+            what: format!("classic detector k={k} (kNN + covariance + threshold)"),
+            n,
+            median_ms: t,
+            extra_mib: m,
+        });
         pb.inc(1);
     }
     pb.finish_and_clear();
     println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
-    println!("| operation | points | median (ms) | peak extra memory (MiB) |");
+    println!("| operation | points | median (ms) | peak heap above start (MiB) |");
     println!("|---|---:|---:|---:|");
     for r in rows {
         println!("| {} | {} | {:.1} | {:.0} |", r.what, r.n, r.median_ms, r.extra_mib);

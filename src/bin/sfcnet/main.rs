@@ -1,6 +1,10 @@
 //! The `sfcnet` command-line tool.
 
+mod alloc;
 mod bench;
+
+#[global_allocator]
+static ALLOCATOR: alloc::Counting = alloc::Counting;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
