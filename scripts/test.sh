@@ -1,0 +1,50 @@
+#!/usr/bin/env bash
+# Runs every sfcnet test: Rust (format, lints, unit, integration and doc tests) and, once the
+# native layer has C/C++ tests, CMake/ctest. Installs what the tests need when it is missing.
+# Usage: bash scripts/test.sh
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+say() { printf '\n== %s\n' "$*"; }
+
+need_rust_component() {
+  if ! cargo "$1" --version >/dev/null 2>&1; then
+    say "installing rustup component $2"
+    rustup component add "$2"
+  fi
+}
+
+need_apt() {
+  local missing=()
+  for p in "$@"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
+  if [ ${#missing[@]} -gt 0 ]; then
+    say "installing Debian packages: ${missing[*]}"
+    export DEBIAN_FRONTEND=noninteractive
+    apt-get update -qq
+    apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+}
+
+need_rust_component fmt rustfmt
+need_rust_component clippy clippy
+
+say "cargo fmt --check"
+cargo fmt --all -- --check
+
+say "cargo clippy"
+cargo clippy --locked --all-targets -- -D warnings
+
+say "cargo test"
+cargo test --locked --all-targets
+cargo test --locked --doc
+
+if [ -f cpp/CMakeLists.txt ]; then
+  need_apt cmake g++ make
+  say "C/C++ tests (ctest)"
+  cargo build --locked --release --lib
+  cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release -DSFCNET_LIB_DIR="$PWD/target/release"
+  cmake --build target/cpp-build -j2
+  ctest --test-dir target/cpp-build --output-on-failure
+fi
+
+say "all tests passed"
