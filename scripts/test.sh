@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Runs every sfcnet test: Rust (format, lints, unit, integration and doc tests) and, once the
-# native layer has C/C++ tests, CMake/ctest. Installs what the tests need when it is missing.
+# Runs every sfcnet test: Rust (format, lints, unit, integration and doc tests) and the native
+# C tests through CMake/ctest. Installs what the tests need when it is missing.
 # Usage: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -39,10 +39,9 @@ cargo test --locked --all-targets
 cargo test --locked --doc
 
 if [ -f cpp/CMakeLists.txt ]; then
-  need_apt cmake g++ make
+  need_apt cmake gcc make
   say "C/C++ tests (ctest)"
-  cargo build --locked --release --lib
-  cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release -DSFCNET_LIB_DIR="$PWD/target/release"
+  cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
   cmake --build target/cpp-build -j2
   ctest --test-dir target/cpp-build --output-on-failure
 fi

@@ -23,6 +23,7 @@
 pub mod cloud;
 pub mod consolidate;
 pub mod detect;
+pub mod ffi;
 pub mod io;
 pub mod mesh;
 pub mod metrics;

@@ -1,0 +1,23 @@
+# Builds the sfcnet Rust static library with cargo and exposes it as the target sfcnet::sfcnet
+# (C ABI: include/sfcnet/sfcnet.h). Cargo runs on every build and is a no-op when nothing
+# changed; after `cargo fetch` it needs no network.
+#
+# Input: SFCNET_ROOT, the crate's root directory.
+include_guard(GLOBAL)
+find_package(Threads REQUIRED)
+find_program(SFCNET_CARGO cargo REQUIRED)
+
+set(SFCNET_STATIC_LIB "${SFCNET_ROOT}/target/release/${CMAKE_STATIC_LIBRARY_PREFIX}sfcnet${CMAKE_STATIC_LIBRARY_SUFFIX}")
+add_custom_target(sfcnet_cargo_build ALL
+  COMMAND "${SFCNET_CARGO}" build --release --lib --locked
+  WORKING_DIRECTORY "${SFCNET_ROOT}"
+  BYPRODUCTS "${SFCNET_STATIC_LIB}"
+  COMMENT "cargo build --release --lib (sfcnet)"
+  USES_TERMINAL)
+
+add_library(sfcnet_c INTERFACE)
+target_include_directories(sfcnet_c INTERFACE "${SFCNET_ROOT}/include")
+# The Rust standard library needs pthread, dl and libm from the C side.
+target_link_libraries(sfcnet_c INTERFACE "${SFCNET_STATIC_LIB}" Threads::Threads ${CMAKE_DL_LIBS} m)
+add_dependencies(sfcnet_c sfcnet_cargo_build)
+add_library(sfcnet::sfcnet ALIAS sfcnet_c)

@@ -1,0 +1,135 @@
+/* C ABI tests: correct use on a cube whose sharp set is known by hand, and every documented
+ * misuse returning its status. Plain C99; exits non-zero on the first failure. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sfcnet/sfcnet.h"
+
+static int failures = 0;
+#define CHECK(cond)                                                       \
+  do {                                                                    \
+    if (!(cond)) {                                                        \
+      fprintf(stderr, "%s:%d: CHECK failed: %s (last error: %s)\n", __FILE__, __LINE__, #cond, \
+              sfcnet_last_error());                                       \
+      failures++;                                                         \
+    }                                                                     \
+  } while (0)
+
+/* A PCL-like point: x y z and one padding float (stride 16, as pcl::PointXYZ). */
+typedef struct { float x, y, z, pad; } point4;
+
+/* 6 faces of the cube [-1,1]^3, a 40×40 grid on each, cell centres. */
+#define G 40
+#define N (6 * G * G)
+
+static void cube(float *xyz) {
+  size_t i = 0;
+  for (int axis = 0; axis < 3; axis++)
+    for (int side = 0; side < 2; side++)
+      for (int a = 0; a < G; a++)
+        for (int b = 0; b < G; b++) {
+          float u = -1.0f + (2.0f * a + 1.0f) / G, v = -1.0f + (2.0f * b + 1.0f) / G;
+          float p[3];
+          p[axis] = side ? 1.0f : -1.0f;
+          p[(axis + 1) % 3] = u;
+          p[(axis + 2) % 3] = v;
+          memcpy(xyz + 3 * i, p, sizeof p);
+          i++;
+        }
+}
+
+/* Distance to the nearest cube edge for a point on a face: 1 - second largest |coordinate|. */
+static float edge_distance(const float *p) {
+  float a[3] = {fabsf(p[0]), fabsf(p[1]), fabsf(p[2])};
+  float hi = fmaxf(a[0], fmaxf(a[1], a[2]));
+  float lo = fminf(a[0], fminf(a[1], a[2]));
+  float mid = a[0] + a[1] + a[2] - hi - lo;
+  return 1.0f - mid;
+}
+
+int main(void) {
+  static float xyz[3 * N];
+  static point4 pcl[N];
+  cube(xyz);
+  for (size_t i = 0; i < N; i++) pcl[i] = (point4){xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 7.0f};
+
+  CHECK(strcmp(sfcnet_version(), "0.1.0") == 0);
+  CHECK(sfcnet_version_number() == 100);
+
+  sfcnet_params params;
+  CHECK(sfcnet_params_default(&params) == SFCNET_OK);
+  CHECK(params.k == 24 && params.threshold < 0.0f && params.skip_non_finite == 1);
+
+  /* Correct use: edges found, face centres smooth. */
+  sfcnet_result *r = NULL;
+  CHECK(sfcnet_detect(&params, xyz, N, 12, &r) == SFCNET_OK);
+  CHECK(r != NULL);
+  CHECK(sfcnet_result_size(r) == N);
+  const uint8_t *labels = sfcnet_result_labels(r);
+  const float *scores = sfcnet_result_scores(r);
+  const float *disp = sfcnet_result_displacements(r);
+  const float *cons = sfcnet_result_consolidated(r);
+  size_t near = 0, near_hit = 0, far_hit = 0, sharp = 0;
+  for (size_t i = 0; i < N; i++) {
+    float d = edge_distance(xyz + 3 * i);
+    if (d < 0.03f) { near++; near_hit += labels[i]; }
+    if (d > 0.3f) far_hit += labels[i];
+    sharp += labels[i];
+    CHECK(scores[i] >= 0.0f && scores[i] <= 1.0f);
+    CHECK(disp[3 * i] == 0.0f && cons[3 * i + 1] == xyz[3 * i + 1]); /* classic: no displacement */
+  }
+  CHECK(sharp == sfcnet_result_sharp_count(r));
+  CHECK(near > 0 && near_hit == near);
+  CHECK(far_hit == 0);
+
+  /* A PCL PointXYZ cloud (stride 16) gives the same labels without a copy on the caller side. */
+  sfcnet_result *r16 = NULL;
+  CHECK(sfcnet_detect(NULL, &pcl[0].x, N, sizeof(point4), &r16) == SFCNET_OK);
+  CHECK(memcmp(sfcnet_result_labels(r16), labels, N) == 0);
+  sfcnet_result_free(r16);
+
+  /* NaN points: skipped and labelled smooth by default, an error when asked. */
+  xyz[3 * 5 + 1] = NAN;
+  sfcnet_result *rn = NULL;
+  CHECK(sfcnet_detect(&params, xyz, N, 12, &rn) == SFCNET_OK);
+  CHECK(sfcnet_result_labels(rn)[5] == 0);
+  CHECK(isnan(sfcnet_result_consolidated(rn)[3 * 5 + 1]));
+  sfcnet_result_free(rn);
+  params.skip_non_finite = 0;
+  CHECK(sfcnet_detect(&params, xyz, N, 12, &rn) == SFCNET_ERROR_NON_FINITE);
+  CHECK(rn == NULL);
+  CHECK(strstr(sfcnet_last_error(), "point 5") != NULL);
+  params.skip_non_finite = 1;
+
+  /* Misuse. */
+  CHECK(sfcnet_detect(&params, xyz, N, 12, NULL) == SFCNET_ERROR_NULL_POINTER);
+  CHECK(sfcnet_detect(&params, NULL, N, 12, &rn) == SFCNET_ERROR_NULL_POINTER && rn == NULL);
+  CHECK(sfcnet_detect(&params, xyz, 0, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
+  CHECK(strstr(sfcnet_last_error(), "n is 0") != NULL);
+  CHECK(sfcnet_detect(&params, xyz, N, 8, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
+  CHECK(sfcnet_detect(&params, xyz, N, 13, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
+  CHECK(sfcnet_detect(&params, xyz, 2, 12, &rn) == SFCNET_ERROR_DETECTION);
+  sfcnet_params bad = params;
+  bad.k = 1;
+  CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_DETECTION);
+  CHECK(strstr(sfcnet_last_error(), "k") != NULL);
+  bad = params;
+  bad.method = 42;
+  CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
+  CHECK(sfcnet_params_default(NULL) == SFCNET_ERROR_NULL_POINTER);
+  CHECK(sfcnet_result_size(NULL) == 0 && sfcnet_result_labels(NULL) == NULL);
+  sfcnet_result_free(NULL);
+
+  /* A success clears the message. */
+  CHECK(sfcnet_params_default(&params) == SFCNET_OK && sfcnet_last_error()[0] == '\0');
+
+  sfcnet_result_free(r);
+  if (failures) {
+    fprintf(stderr, "%d check(s) failed\n", failures);
+    return 1;
+  }
+  printf("test_c_abi: all checks passed\n");
+  return 0;
+}
