@@ -4,7 +4,8 @@
 //! Conventions: a point's own index is part of its kNN result (it is at distance 0), so `k`
 //! neighbours mean the point and its `k - 1` closest others, as covariance analysis uses them.
 //! Asking for more neighbours than the cloud has returns the whole cloud (the effective `k` is
-//! reported). Ties are broken by index so results are deterministic.
+//! reported). Within a result, equal distances are ordered by index, so results are
+//! deterministic for a given cloud.
 
 use std::num::NonZeroUsize;
 
@@ -108,22 +109,23 @@ impl NeighborIndex {
         &self.points
     }
 
+    /// `(index, d²)` of `items` within `max_d2` of `q`, with distances recomputed exactly from the
+    /// stored points, nearest first, ties by index.
+    fn sorted_hits(&self, q: &[f32; 3], items: impl Iterator<Item = u32>, max_d2: f32) -> Vec<(u32, f32)> {
+        let mut res: Vec<(u32, f32)> =
+            items.map(|i| (i, sq(q, &self.points[i as usize]))).filter(|&(_, d)| d <= max_d2).collect();
+        res.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+        res
+    }
+
     /// The `k` nearest indexed points to `q`, nearest first, ties by index, as `(index, d²)`.
     pub fn knn_one(&self, q: &[f32; 3], k: usize) -> Vec<(u32, f32)> {
         let k = k.min(self.points.len());
         let Some(nz) = NonZeroUsize::new(k) else {
             return Vec::new();
         };
-        let mut res: Vec<(u32, f32)> = self
-            .tree
-            .query(q)
-            .nearest_n::<SquaredEuclidean<f32>>(nz)
-            .execute()
-            .into_iter()
-            .map(|r| (r.item, sq(q, &self.points[r.item as usize])))
-            .collect();
-        res.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        res
+        let hits = self.tree.query(q).nearest_n::<SquaredEuclidean<f32>>(nz).execute();
+        self.sorted_hits(q, hits.into_iter().map(|r| r.item), f32::INFINITY)
     }
 
     /// kNN of every indexed point (each point is its own first neighbour), in parallel.
@@ -185,17 +187,8 @@ impl NeighborIndex {
             return Err(NeighborError::BadRadius(radius));
         }
         let r2 = radius * radius;
-        let mut res: Vec<(u32, f32)> = self
-            .tree
-            .query(q)
-            .within::<SquaredEuclidean<f32>>(r2)
-            .execute()
-            .into_iter()
-            .map(|r| (r.item, sq(q, &self.points[r.item as usize])))
-            .filter(|&(_, d)| d <= r2)
-            .collect();
-        res.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        Ok(res)
+        let hits = self.tree.query(q).within::<SquaredEuclidean<f32>>(r2).execute();
+        Ok(self.sorted_hits(q, hits.into_iter().map(|r| r.item), r2))
     }
 }
 
