@@ -22,6 +22,7 @@
 
 pub mod cloud;
 pub mod consolidate;
+pub mod curves;
 pub mod detect;
 pub mod ffi;
 pub mod io;
