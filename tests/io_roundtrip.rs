@@ -216,3 +216,12 @@ fn format_override_reads_a_file_with_another_extension() {
     assert!(read_cloud(&p, None).is_err());
     assert_eq!(read_cloud(&p, Some(Format::Xyz)).unwrap().len(), 1);
 }
+
+#[test]
+fn minimal_ascii_files_without_a_final_newline() {
+    let d = tmp();
+    let ply = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 2 3";
+    assert_eq!(read_cloud(&write(d.path(), "m.ply", ply.as_bytes()), None).unwrap().positions()[1], [1.0, 2.0, 3.0]);
+    let pcd = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT 1\nDATA ascii\n0 0 0\n1 2 3";
+    assert_eq!(read_cloud(&write(d.path(), "m.pcd", pcd.as_bytes()), None).unwrap().positions()[1], [1.0, 2.0, 3.0]);
+}

@@ -243,7 +243,8 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
         })
         .sum();
     let min_row = if ascii { 2 * vertex.properties.len() } else { fixed_row.unwrap_or(1) };
-    if vertex.count.saturating_mul(min_row) > remaining {
+    // An ascii value takes at least 2 bytes (digit and separator); the last line may lack its newline.
+    if vertex.count.saturating_mul(min_row) > remaining + ascii as usize {
         return Err(ParseError::new(
             "vertex element",
             format!(
