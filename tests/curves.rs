@@ -4,7 +4,7 @@ use std::f64::consts::{PI, TAU};
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::curves::{CircleArc, Curve, Segment, V3};
+use sfcnet::curves::{CircleArc, Curve, EllipseArc, Segment, V3};
 
 fn rand_v(rng: &mut ChaCha8Rng, s: f64) -> V3 {
     V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s))
@@ -102,4 +102,59 @@ fn sampling_is_uniform_by_arc_length() {
     let gaps: Vec<f64> = (0..n).map(|i| (s[(i + 1) % n] - s[i]).norm()).collect();
     let (lo, hi) = gaps.iter().fold((f64::MAX, 0.0f64), |(l, h), &g| (l.min(g), h.max(g)));
     assert!(hi - lo < 1e-9 && hi <= 0.01);
+}
+
+#[test]
+fn ellipse_and_elliptic_arc_projection_match_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for s in 0..6 {
+        let (x, y) = frame(&mut rng);
+        let a = rng.random_range(0.3..1.2);
+        let b = a * rng.random_range(0.1..1.0);
+        let sweep = if s % 2 == 0 { TAU } else { rng.random_range(0.3..6.0) };
+        let e = EllipseArc {
+            center: rand_v(&mut rng, 0.5),
+            a,
+            b,
+            x_axis: x,
+            y_axis: y,
+            start: rng.random_range(-PI..PI),
+            sweep,
+        };
+        check(&e, 20 + s);
+        // Orthogonality at interior minima, to the Newton tolerance.
+        for _ in 0..20 {
+            let q = rand_v(&mut rng, 2.0);
+            let p = e.closest(&q);
+            if e.is_closed() || (p.t > 1e-6 && p.t < 1.0 - 1e-6) {
+                let th = e.start + p.t * e.sweep.min(TAU);
+                let tangent = -x * (a * th.sin()) + y * (b * th.cos());
+                assert!((q - p.point).dot(&tangent.normalize()).abs() < 1e-7);
+            }
+        }
+    }
+}
+
+#[test]
+fn ellipse_by_hand() {
+    let e =
+        EllipseArc { center: V3::zeros(), a: 2.0, b: 1.0, x_axis: V3::x(), y_axis: V3::y(), start: 0.0, sweep: TAU };
+    // Points on the axes project to the vertices.
+    assert!((e.closest(&V3::new(3.0, 0.0, 0.0)).distance - 1.0).abs() < 1e-9);
+    assert!((e.closest(&V3::new(0.0, -1.5, 0.0)).distance - 0.5).abs() < 1e-9);
+    // Perimeter of the 2:1 ellipse, Ramanujan's second approximation (error < 1e-9 here).
+    let h: f64 = (2.0f64 - 1.0).powi(2) / (2.0f64 + 1.0).powi(2);
+    let ramanujan = PI * 3.0 * (1.0 + 3.0 * h / (10.0 + (4.0 - 3.0 * h).sqrt()));
+    assert!((e.length() - ramanujan).abs() < 1e-6, "{} vs {ramanujan}", e.length());
+    // a = b is a circle.
+    let c = CircleArc::full(V3::zeros(), 1.0, V3::x(), V3::y());
+    let ec = EllipseArc { a: 1.0, b: 1.0, ..e };
+    let q = V3::new(0.3, -2.0, 0.7);
+    assert!((ec.closest(&q).distance - c.closest(&q).distance).abs() < 1e-9);
+    // Uniform arc-length sampling: equal chords on a closed ellipse.
+    let s = e.sample(0.01);
+    let n = s.len();
+    let gaps: Vec<f64> = (0..n).map(|i| (s[(i + 1) % n] - s[i]).norm()).collect();
+    let (lo, hi) = gaps.iter().fold((f64::MAX, 0.0f64), |(l, h), &g| (l.min(g), h.max(g)));
+    assert!(hi <= 0.01 + 1e-9 && hi - lo < 1e-4, "chords {lo}..{hi}");
 }
