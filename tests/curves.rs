@@ -4,7 +4,7 @@ use std::f64::consts::{PI, TAU};
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::curves::{CircleArc, Curve, EllipseArc, Segment, V3};
+use sfcnet::curves::{BSpline, BSplineError, CircleArc, Curve, EllipseArc, Segment, V3};
 
 fn rand_v(rng: &mut ChaCha8Rng, s: f64) -> V3 {
     V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s))
@@ -157,4 +157,117 @@ fn ellipse_by_hand() {
     let gaps: Vec<f64> = (0..n).map(|i| (s[(i + 1) % n] - s[i]).norm()).collect();
     let (lo, hi) = gaps.iter().fold((f64::MAX, 0.0f64), |(l, h), &g| (l.min(g), h.max(g)));
     assert!(hi <= 0.01 + 1e-9 && hi - lo < 1e-4, "chords {lo}..{hi}");
+}
+
+fn clamped_knots(n: usize, p: usize) -> Vec<f64> {
+    let inner = n - p; // number of spans
+    let mut k = vec![0.0; p + 1];
+    for i in 1..inner {
+        k.push(i as f64 / inner as f64);
+    }
+    k.extend(vec![1.0; p + 1]);
+    k
+}
+
+fn orthogonal_at_interior_minimum(c: &BSpline, q: &V3) {
+    let p = c.closest(q);
+    if c.is_closed() || (p.t > 1e-4 && p.t < 1.0 - 1e-4) {
+        let h = 1e-6;
+        let tangent = (c.point((p.t + h).min(1.0)) - c.point((p.t - h).max(0.0))).normalize();
+        assert!((q - p.point).dot(&tangent).abs() < 1e-6, "not orthogonal: {}", (q - p.point).dot(&tangent));
+    }
+}
+
+#[test]
+fn clamped_bsplines_match_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    for (s, degree) in [2usize, 3, 3, 5].into_iter().enumerate() {
+        let n = degree + 1 + rng.random_range(0..6);
+        let poles: Vec<V3> = (0..n).map(|_| rand_v(&mut rng, 1.0)).collect();
+        let weights: Vec<f64> = (0..n).map(|_| rng.random_range(0.5..2.0)).collect();
+        let w = if s % 2 == 1 { Some(weights.as_slice()) } else { None };
+        let c = BSpline::new(degree, &clamped_knots(n, degree), &poles, w, false).unwrap();
+        // A clamped curve interpolates its end poles.
+        assert!((c.point(0.0) - poles[0]).norm() < 1e-12 && (c.point(1.0) - poles[n - 1]).norm() < 1e-12);
+        check(&c, 30 + s as u64);
+        for _ in 0..20 {
+            orthogonal_at_interior_minimum(&c, &rand_v(&mut rng, 1.5));
+        }
+    }
+}
+
+#[test]
+fn bezier_and_rational_circle_by_hand() {
+    // Quadratic Bézier: C(1/2) = (P0 + 2 P1 + P2) / 4.
+    let p = [V3::new(0.0, 0.0, 0.0), V3::new(1.0, 2.0, 0.0), V3::new(2.0, 0.0, 1.0)];
+    let b = BSpline::new(2, &[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], &p, None, false).unwrap();
+    assert!((b.point(0.5) - (p[0] + p[1] * 2.0 + p[2]) / 4.0).norm() < 1e-12);
+    // Rational quadratic with weights (1, √2/2, 1) is an exact quarter circle of radius 1.
+    let p = [V3::new(1.0, 0.0, 0.0), V3::new(1.0, 1.0, 0.0), V3::new(0.0, 1.0, 0.0)];
+    let w = [1.0, std::f64::consts::FRAC_1_SQRT_2, 1.0];
+    let c = BSpline::new(2, &[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], &p, Some(&w), false).unwrap();
+    for i in 0..=20 {
+        assert!((c.point(i as f64 / 20.0).norm() - 1.0).abs() < 1e-12);
+    }
+    assert!((c.length() - PI / 2.0).abs() < 1e-8, "{}", c.length());
+    // From (2, 2, 0.5) the nearest point is (√2/2, √2/2, 0), at √((2√2 − 1)² + 0.25).
+    let q = V3::new(2.0, 2.0, 0.5);
+    let expect = ((2.0 * 2f64.sqrt() - 1.0).powi(2) + 0.25).sqrt();
+    assert!((c.closest(&q).distance - expect).abs() < 1e-9);
+}
+
+#[test]
+fn periodic_bspline_is_closed_and_matches_brute_force() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let n = 7;
+    let poles: Vec<V3> = (0..n)
+        .map(|i| {
+            let a = TAU * i as f64 / n as f64;
+            V3::new(a.cos(), a.sin(), 0.0) * rng.random_range(0.6..1.2) + V3::new(0.0, 0.0, rng.random_range(-0.2..0.2))
+        })
+        .collect();
+    let knots: Vec<f64> = (0..=n).map(|i| i as f64).collect();
+    let c = BSpline::new(3, &knots, &poles, None, true).unwrap();
+    assert!(c.is_closed());
+    assert!((c.point(0.0) - c.point(1.0)).norm() < 1e-12);
+    // C² at the seam: the curve just before and after the seam agrees to first order.
+    let (a, b) = (c.point(1.0 - 1e-7), c.point(1e-7));
+    assert!((a - b).norm() < 1e-5);
+    check(&c, 40);
+    for _ in 0..30 {
+        orthogonal_at_interior_minimum(&c, &rand_v(&mut rng, 1.5));
+    }
+}
+
+#[test]
+fn degree_one_is_a_polyline() {
+    let p = [V3::new(0.0, 0.0, 0.0), V3::new(1.0, 0.0, 0.0), V3::new(1.0, 1.0, 0.0), V3::new(1.0, 1.0, 1.0)];
+    let c = BSpline::new(1, &[0.0, 0.0, 0.3, 0.5, 1.0, 1.0], &p, None, false).unwrap();
+    assert!((c.length() - 3.0).abs() < 1e-9);
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    for _ in 0..100 {
+        let q = rand_v(&mut rng, 2.0);
+        let expect =
+            (0..3).map(|i| Segment { a: p[i], b: p[i + 1] }.closest(&q).distance).fold(f64::INFINITY, f64::min);
+        assert!((c.closest(&q).distance - expect).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn invalid_bsplines_are_errors() {
+    let p = [V3::zeros(), V3::x(), V3::y()];
+    assert_eq!(BSpline::new(0, &[0.0, 1.0], &p, None, false).err(), Some(BSplineError::Degree));
+    assert!(matches!(
+        BSpline::new(2, &[0.0, 0.0, 1.0, 1.0], &p, None, false),
+        Err(BSplineError::KnotCount { knots: 4, .. })
+    ));
+    assert_eq!(BSpline::new(2, &[0.0, 0.0, 0.0, 1.0, 0.5, 1.0], &p, None, false).err(), Some(BSplineError::Knots));
+    assert_eq!(BSpline::new(2, &[0.0; 6], &p, None, false).err(), Some(BSplineError::Knots));
+    assert_eq!(
+        BSpline::new(2, &[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], &p, Some(&[1.0, -1.0, 1.0]), false).err(),
+        Some(BSplineError::Weights)
+    );
+    assert!(matches!(BSpline::new(3, &[0.0; 7], &p, None, false), Err(BSplineError::TooFewPoles { .. })));
+    let bad = [V3::zeros(), V3::new(f64::NAN, 0.0, 0.0), V3::y()];
+    assert_eq!(BSpline::new(2, &[0.0, 0.0, 0.0, 1.0, 1.0, 1.0], &bad, None, false).err(), Some(BSplineError::Pole(1)));
 }
