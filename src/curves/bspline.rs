@@ -149,9 +149,8 @@ impl BSpline {
                 let a = self.knots[j + k - p];
                 let b = self.knots[j + 1 + k - r];
                 let alpha = if b > a { (u - a) / (b - a) } else { 0.0 };
-                for c in 0..4 {
-                    d[j][c] = (1.0 - alpha) * d[j - 1][c] + alpha * d[j][c];
-                }
+                let (prev, cur) = (d[j - 1], d[j]);
+                d[j] = std::array::from_fn(|c| (1.0 - alpha) * prev[c] + alpha * cur[c]);
             }
         }
         let h = d[p];
