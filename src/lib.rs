@@ -20,6 +20,7 @@
 //! ```
 #![warn(missing_docs)]
 
+pub mod abc;
 pub mod cloud;
 pub mod consolidate;
 pub mod curves;

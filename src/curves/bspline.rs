@@ -120,6 +120,25 @@ impl BSpline {
         Ok(s)
     }
 
+    /// The same curve under `p ↦ (p − center) / scale` (a rational curve's weights are
+    /// unchanged by a similarity).
+    pub fn transformed(&self, center: &V3, scale: f64) -> BSpline {
+        let poles = self
+            .poles
+            .iter()
+            .map(|h| {
+                let w = h[3];
+                [
+                    (h[0] / w - center.x) / scale * w,
+                    (h[1] / w - center.y) / scale * w,
+                    (h[2] / w - center.z) / scale * w,
+                    w,
+                ]
+            })
+            .collect();
+        BSpline { poles, ..self.clone() }
+    }
+
     /// The parameter domain `[lo, hi]`.
     pub fn domain(&self) -> (f64, f64) {
         (self.lo, self.hi)
