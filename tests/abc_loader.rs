@@ -5,7 +5,7 @@ use std::f64::consts::{FRAC_PI_2, TAU};
 use std::path::{Path, PathBuf};
 
 use sfcnet::abc::{AbcError, SharpCurve, find_models, load};
-use sfcnet::curves::{Curve, V3};
+use sfcnet::curves::V3;
 
 fn fixture(name: &str) -> (PathBuf, PathBuf) {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
