@@ -31,8 +31,10 @@ pub mod mesh;
 pub mod metrics;
 pub mod neighbors;
 pub mod normalize;
+pub mod oracle;
 pub mod output;
 pub mod progress;
+pub mod sampling;
 pub mod shapes;
 
 pub use cloud::{Attribute, PointCloud, Scalar};

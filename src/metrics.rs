@@ -67,3 +67,42 @@ pub fn mean(ms: &[LabelMetrics]) -> LabelMetrics {
         accuracy: s(|m| m.accuracy),
     }
 }
+
+/// Spacing of the dense sampling of the true curves in the Chamfer distance (the paper's
+/// evaluation code uses 0.002 in the normalised frame).
+pub const CHAMFER_SPACING: f64 = 0.002;
+
+/// PtF: the mean distance from each consolidated predicted sharp point to the true curves (exact
+/// projection). `None` when there is no point or no curve.
+pub fn ptf(points: &[[f32; 3]], curves: &crate::oracle::CurveIndex) -> Option<f64> {
+    use rayon::prelude::*;
+    if points.is_empty() || curves.curves().is_empty() {
+        return None;
+    }
+    let sum: f64 = points
+        .par_iter()
+        .map(|p| {
+            let q = crate::curves::V3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+            curves.nearest(&q).map_or(0.0, |(_, pr)| pr.distance)
+        })
+        .sum();
+    Some(sum / points.len() as f64)
+}
+
+/// Points on every curve at [`CHAMFER_SPACING`] (or `spacing`), for [`chamfer`].
+pub fn curve_samples(curves: &[crate::abc::SharpCurve], spacing: f64) -> Vec<[f32; 3]> {
+    curves.iter().flat_map(|c| c.curve().sample(spacing)).map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect()
+}
+
+/// Chamfer distance, non-squared: the mean distance from each predicted point to its nearest
+/// curve sample plus the mean distance from each curve sample to its nearest predicted point.
+/// `None` when either set is empty.
+pub fn chamfer(points: &[[f32; 3]], samples: &[[f32; 3]]) -> Option<f64> {
+    let a = crate::neighbors::NeighborIndex::new(points).ok()?;
+    let b = crate::neighbors::NeighborIndex::new(samples).ok()?;
+    let mean_nn = |from: &[[f32; 3]], to: &crate::neighbors::NeighborIndex| -> Option<f64> {
+        let d = to.map_knn(from, 1, |_, nb| nb.first().map_or(0.0, |x| (x.1 as f64).sqrt())).ok()?;
+        Some(d.iter().sum::<f64>() / from.len() as f64)
+    };
+    Some(mean_nn(points, &b)? + mean_nn(samples, &a)?)
+}
