@@ -25,6 +25,7 @@ pub mod cloud;
 pub mod consolidate;
 pub mod curves;
 pub mod detect;
+pub mod eval;
 pub mod ffi;
 pub mod io;
 pub mod mesh;

@@ -6,7 +6,7 @@
 //! sharp point scores 1 on every metric (nothing to find, nothing wrongly found).
 
 /// Label metrics of one shape.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct LabelMetrics {
     /// TP / (TP + FP).
     pub precision: f64,

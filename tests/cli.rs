@@ -101,3 +101,78 @@ fn info_and_errors() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("invalid parameter k"));
 }
+
+const ABC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/abc");
+
+#[test]
+fn data_label_in_both_frames() {
+    let d = tempfile::tempdir().unwrap();
+    // Three points on the cube [0,1]^3, in mesh coordinates: on an edge, near one, on a face centre.
+    let pts = d.path().join("p.xyz");
+    std::fs::write(&pts, "0.5 0 0\n0.5 0.01 0\n0.5 0.5 0\n").unwrap();
+    let out = d.path().join("l.ply");
+    let st = sfcnet()
+        .args([
+            "data",
+            "label",
+            "-q",
+            "--frame",
+            "mesh",
+            "--mesh",
+            &format!("{ABC}/cube.obj"),
+            "--features",
+            &format!("{ABC}/cube_features.yml"),
+            "--points",
+        ])
+        .arg(&pts)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let c = read_cloud(&out, None).unwrap();
+    // d_max 0.03 normalised = 0.015 in mesh units (the cube's half side is 0.5).
+    assert_eq!(c.attribute("sharp").unwrap().to_f64(), vec![1.0, 1.0, 0.0]);
+    let dist = c.attribute("distance").unwrap().to_f64();
+    assert!(dist[0].abs() < 1e-6 && (dist[1] - 0.01).abs() < 1e-6 && (dist[2] - 0.5).abs() < 1e-6, "{dist:?}");
+    assert!((c.attribute("dy").unwrap().get(1) + 0.01).abs() < 1e-6);
+    // The same points in the normalised frame: (0.5, 0.01, 0) ↦ (0, −0.98, −1), 0.02 from the edge.
+    std::fs::write(&pts, "0 -0.98 -1\n").unwrap();
+    let st = sfcnet()
+        .args([
+            "data",
+            "label",
+            "-q",
+            "--mesh",
+            &format!("{ABC}/cube.obj"),
+            "--features",
+            &format!("{ABC}/cube_features.yml"),
+            "--points",
+        ])
+        .arg(&pts)
+        .arg("-o")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let c = read_cloud(&out, None).unwrap();
+    assert!((c.attribute("distance").unwrap().get(0) - 0.02).abs() < 1e-6);
+}
+
+#[test]
+fn eval_prints_the_table_with_reference_rows_and_json() {
+    let d = tempfile::tempdir().unwrap();
+    let json = d.path().join("r.json");
+    let o = sfcnet().args(["eval", "-q", "--data", ABC, "--points", "3000", "--json"]).arg(&json).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("3 models") && text.contains("| classic |"), "{text}");
+    assert!(text.contains("| true labels, no displacement | 100.00 | 100.00 | 100.00 | 100.00 | 100.00 |"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    // True displacement puts every true sharp point on its curve: PtF is zero up to f32 rounding.
+    assert!(rows[2]["ptf"].as_f64().unwrap() < 1e-5);
+    assert!(rows[1]["ptf"].as_f64().unwrap() > 0.005, "without displacement the points stay off the curves");
+    assert_eq!(rows[0]["shapes"].as_array().unwrap().len(), 3);
+}

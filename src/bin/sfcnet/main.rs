@@ -2,6 +2,8 @@
 
 mod alloc;
 mod bench;
+mod data;
+mod eval;
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
@@ -32,9 +34,18 @@ struct Cli {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
-enum Method {
+pub(crate) enum Method {
     /// Covariance analysis of k-nearest neighbourhoods (no trained model needed).
     Classic,
+}
+
+impl Method {
+    /// The detector this method names.
+    pub(crate) fn detector(self, k: usize, threshold: Threshold) -> ClassicDetector {
+        match self {
+            Method::Classic => ClassicDetector::new(ClassicParams { k, threshold }),
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -99,7 +110,14 @@ enum Command {
         #[arg(long, value_enum)]
         input_format: Option<FormatArg>,
     },
-    /// Time file I/O, kNN and the classic detector; prints a table of medians.
+    /// Ground-truth data: label points against a model's sharp curves.
+    Data {
+        #[command(subcommand)]
+        command: data::DataCommand,
+    },
+    /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
+    Eval(eval::EvalArgs),
+    /// Time file I/O, kNN, the classic detector and the oracle; prints a table of medians.
     Bench {
         /// Largest cloud size to time (the table uses 10k, 100k and 1M up to this).
         #[arg(long, default_value_t = 1_000_000)]
@@ -121,9 +139,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 Some(t) => Threshold::Fixed(t),
                 None => Threshold::default(),
             };
-            let detector = match method {
-                Method::Classic => ClassicDetector::new(ClassicParams { k, threshold }),
-            };
+            let detector = method.detector(k, threshold);
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);
             let features =
                 detect_cloud(cloud.positions(), &detector).map_err(|e| format!("{}: {e}", input.display()))?;
@@ -165,6 +181,8 @@ fn run(cli: Cli) -> Result<(), String> {
             println!("attributes: {}", if attrs.is_empty() { "none".into() } else { attrs.join(", ") });
             Ok(())
         }
+        Command::Data { command } => data::run(command, cli.quiet),
+        Command::Eval(args) => eval::run(args, cli.quiet),
         Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
     }
 }

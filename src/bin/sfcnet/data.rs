@@ -1,0 +1,98 @@
+//! `sfcnet data …`: ground-truth labelling (and, later, the synthetic generator).
+
+use std::path::PathBuf;
+
+use clap::{Subcommand, ValueEnum};
+use sfcnet::cloud::Attribute;
+use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
+use sfcnet::oracle::{CurveIndex, DEFAULT_DMAX, INDEX_SPACING, add_noise, label};
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+pub enum Frame {
+    /// Points (and results) are in the mesh's normalised frame: the mesh centred on its
+    /// bounding-box centre and scaled by half its longest side.
+    Normalised,
+    /// Points (and results) are in the mesh's own coordinates.
+    Mesh,
+}
+
+#[derive(Subcommand)]
+pub enum DataCommand {
+    /// Label given points against a model's sharp curves (the point-to-feature oracle).
+    ///
+    /// Writes the points (noised when --noise > 0) with vertex properties sharp (uchar: distance
+    /// to the nearest sharp curve ≤ --dmax), dx dy dz (projection onto that curve minus the
+    /// point) and distance. --noise and --dmax are in normalised units whatever the frame.
+    Label {
+        /// The model's OBJ mesh.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// The model's features YAML (ABC format).
+        #[arg(long)]
+        features: PathBuf,
+        /// The points to label (.xyz, .ply, .pcd).
+        #[arg(long)]
+        points: PathBuf,
+        /// Uniform noise half-width added before labelling (normalised units).
+        #[arg(long, default_value_t = 0.0)]
+        noise: f32,
+        /// Label threshold (normalised units).
+        #[arg(long, default_value_t = DEFAULT_DMAX)]
+        dmax: f32,
+        /// Coordinate frame of the points and of the results.
+        #[arg(long, value_enum, default_value = "normalised")]
+        frame: Frame,
+        /// Seed of the noise.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output cloud.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
+    match cmd {
+        DataCommand::Label { mesh, features, points, noise, dmax, frame, seed, output } => {
+            let gt = sfcnet::abc::load(&mesh, &features).map_err(|e| e.to_string())?;
+            let (ngt, norm) = gt.normalized().map_err(|e| format!("{}: {e}", mesh.display()))?;
+            let mut cloud = read_cloud(&points, None).map_err(|e| e.to_string())?;
+            let local: Vec<[f32; 3]> = match frame {
+                Frame::Normalised => cloud.positions().to_vec(),
+                Frame::Mesh => norm.apply_all(cloud.positions()),
+            };
+            let noisy = add_noise(&local, noise, seed);
+            let index = CurveIndex::new(ngt.curves, INDEX_SPACING);
+            let l = label(&noisy, &index, dmax);
+            let (positions, disp, dist): (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<f32>) = match frame {
+                Frame::Normalised => (noisy, l.displacement.clone(), l.distance.clone()),
+                Frame::Mesh => (
+                    noisy.iter().map(|&p| norm.invert(p)).collect(),
+                    l.displacement.iter().map(|&d| norm.invert_vector(d)).collect(),
+                    l.distance.iter().map(|&d| norm.invert_length(d)).collect(),
+                ),
+            };
+            cloud.set_positions(positions).map_err(|e| e.to_string())?;
+            let set = |c: &mut sfcnet::PointCloud, a: Attribute| c.set_attribute(a).map_err(|e| e.to_string());
+            set(&mut cloud, Attribute::from_u8("sharp", l.sharp.iter().map(|&s| s as u8).collect()))?;
+            for (k, name) in ["dx", "dy", "dz"].into_iter().enumerate() {
+                set(&mut cloud, Attribute::from_f32(name, &disp.iter().map(|d| d[k]).collect::<Vec<_>>()))?;
+            }
+            set(&mut cloud, Attribute::from_f32("distance", &dist))?;
+            write_cloud(&output, &cloud, None, WriteOptions::default()).map_err(|e| e.to_string())?;
+            if !quiet {
+                let s = l.sharp.iter().filter(|&&s| s).count();
+                println!(
+                    "{}: {s} of {} points sharp, written to {}",
+                    points.display(),
+                    l.sharp.len(),
+                    output.display()
+                );
+                if !gt.unsupported.is_empty() {
+                    println!("note: {} sharp curve(s) of unsupported type were skipped", gt.unsupported.len());
+                }
+            }
+            Ok(())
+        }
+    }
+}

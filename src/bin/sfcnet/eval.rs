@@ -1,0 +1,70 @@
+//! `sfcnet eval`: the paper's Table-2 evaluation on an ABC-format folder.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use sfcnet::detect::{Detector, Threshold};
+use sfcnet::eval::{EvalParams, evaluate};
+
+use crate::Method;
+
+#[derive(Args)]
+pub struct EvalArgs {
+    /// Folder of models (NAME.obj + NAME_features.yml, or ABC's own names).
+    #[arg(long)]
+    data: PathBuf,
+    /// Detection method.
+    #[arg(long, value_enum, default_value = "classic")]
+    method: Method,
+    /// Uniform noise half-width (normalised units).
+    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_NOISE)]
+    noise: f32,
+    /// Label threshold d_max (normalised units).
+    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_DMAX)]
+    dmax: f32,
+    /// Points sampled per model.
+    #[arg(long, default_value_t = 10_000)]
+    points: usize,
+    /// Base seed of sampling and noise.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Neighbours per point for the classic detector.
+    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+    k: usize,
+    /// Fixed threshold for the classic detector (adaptive when absent).
+    #[arg(long)]
+    threshold: Option<f32>,
+    /// Also write every number, per shape, as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
+    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
+    let det = a.method.detector(a.k, threshold);
+    let params = EvalParams { points: a.points, noise: a.noise, d_max: a.dmax, seed: a.seed };
+    let n = sfcnet::abc::find_models(&a.data).map(|m| m.len()).unwrap_or(0);
+    let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
+    let detectors: [&dyn Detector; 1] = [&det];
+    let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    println!(
+        "{} models, {} points each, noise {}, d_max {}, seed {}{}",
+        report.models,
+        a.points,
+        a.noise,
+        a.dmax,
+        a.seed,
+        if report.unsupported_curves > 0 {
+            format!(", {} unsupported curves skipped", report.unsupported_curves)
+        } else {
+            String::new()
+        }
+    );
+    print!("{}", report.table());
+    if let Some(path) = a.json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,245 @@
+//! Evaluation as in the paper's Table 2: for each model of an ABC-format folder, sample points on
+//! the normalised mesh, add noise, label them with the oracle, run each detector, and compare.
+//! Metrics are computed per shape, then averaged over shapes. Two reference rows show the floor
+//! of a labels-only method: "true labels, no displacement" (the oracle's labels, points left
+//! where they are) and "true labels and true displacement" (every true sharp point moved onto
+//! its curve).
+//!
+//! Seeds: model `i` (in sorted file order) is sampled with `seed + 2i` and noised with
+//! `seed + 2i + 1`, so a run is reproducible and adding a model does not change the others.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::abc::{AbcError, GroundTruth, load};
+use crate::detect::{DetectError, Detector, detect_cloud};
+use crate::metrics::{CHAMFER_SPACING, LabelMetrics, chamfer, curve_samples, label_metrics, mean, ptf};
+use crate::oracle::{CurveIndex, DEFAULT_DMAX, DEFAULT_NOISE, INDEX_SPACING, Labels, add_noise, label};
+use crate::sampling::sample_mesh;
+
+/// Errors of an evaluation run.
+#[derive(Debug, thiserror::Error)]
+pub enum EvalError {
+    /// A model could not be loaded.
+    #[error(transparent)]
+    Abc(#[from] AbcError),
+    /// A detector failed on a model.
+    #[error("{model}: {source}")]
+    Detect {
+        /// The model's mesh file.
+        model: PathBuf,
+        /// Why.
+        source: DetectError,
+    },
+    /// The model could not be normalised (no vertex).
+    #[error("{0}: the mesh has no vertex")]
+    EmptyMesh(PathBuf),
+    /// The folder holds no model.
+    #[error("{0}: no model (NAME.obj with NAME_features.yml, or ABC's _trimesh_/_features_ pairs)")]
+    NoModels(PathBuf),
+    /// The folder could not be listed.
+    #[error("{path}: {source}")]
+    Dir {
+        /// The folder.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+/// Settings of an evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EvalParams {
+    /// Points sampled per model.
+    pub points: usize,
+    /// Noise half-width (normalised frame).
+    pub noise: f32,
+    /// Label threshold (normalised frame).
+    pub d_max: f32,
+    /// Base seed.
+    pub seed: u64,
+}
+
+impl Default for EvalParams {
+    fn default() -> Self {
+        EvalParams { points: 10_000, noise: DEFAULT_NOISE, d_max: DEFAULT_DMAX, seed: 0 }
+    }
+}
+
+/// One model, sampled, noised and labelled.
+pub struct Prepared {
+    /// The model's mesh file.
+    pub name: PathBuf,
+    /// Noisy points in the normalised frame.
+    pub points: Vec<[f32; 3]>,
+    /// The oracle's answer for them.
+    pub truth: Labels,
+    /// The curves, indexed.
+    pub index: CurveIndex,
+    /// The dense curve sampling for Chamfer.
+    pub samples: Vec<[f32; 3]>,
+}
+
+/// Samples, noises and labels model number `i`.
+pub fn prepare(name: &Path, gt: &GroundTruth, i: usize, params: &EvalParams) -> Result<Prepared, EvalError> {
+    let (gt, _) = gt.normalized().map_err(|_| EvalError::EmptyMesh(name.to_path_buf()))?;
+    let seed = params.seed.wrapping_add(2 * i as u64);
+    let clean = sample_mesh(&gt.mesh, params.points, seed);
+    let points = add_noise(&clean, params.noise, seed.wrapping_add(1));
+    let samples = curve_samples(&gt.curves, CHAMFER_SPACING);
+    let index = CurveIndex::new(gt.curves, INDEX_SPACING);
+    let truth = label(&points, &index, params.d_max);
+    Ok(Prepared { name: name.to_path_buf(), points, truth, index, samples })
+}
+
+/// One method's result on one shape.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ShapeResult {
+    /// The model's mesh file.
+    pub model: String,
+    /// Label metrics.
+    pub labels: LabelMetrics,
+    /// PtF, `None` without a predicted sharp point or without curves.
+    pub ptf: Option<f64>,
+    /// Chamfer, `None` likewise.
+    pub chamfer: Option<f64>,
+    /// Predicted sharp points.
+    pub predicted_sharp: usize,
+    /// Seconds the method took.
+    pub seconds: f64,
+}
+
+/// Scores `sharp` labels with `consolidated` sharp positions against a prepared model.
+pub fn score(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], seconds: f64) -> ShapeResult {
+    let pts: Vec<[f32; 3]> = consolidated.iter().zip(sharp).filter(|(_, s)| **s).map(|(q, _)| *q).collect();
+    ShapeResult {
+        model: p.name.display().to_string(),
+        labels: label_metrics(sharp, &p.truth.sharp),
+        ptf: ptf(&pts, &p.index),
+        chamfer: chamfer(&pts, &p.samples),
+        predicted_sharp: pts.len(),
+        seconds,
+    }
+}
+
+/// A method's results over all shapes and their means.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodRow {
+    /// The method.
+    pub method: String,
+    /// Mean label metrics over shapes.
+    pub labels: LabelMetrics,
+    /// Mean PtF over shapes that have one.
+    pub ptf: Option<f64>,
+    /// Mean Chamfer over shapes that have one.
+    pub chamfer: Option<f64>,
+    /// Shapes without any predicted sharp point (no PtF/Chamfer for them).
+    pub shapes_without_prediction: usize,
+    /// Mean seconds per cloud.
+    pub seconds_per_cloud: f64,
+    /// Per-shape results.
+    pub shapes: Vec<ShapeResult>,
+}
+
+impl MethodRow {
+    fn from_shapes(method: &str, shapes: Vec<ShapeResult>) -> Self {
+        let avg = |f: fn(&ShapeResult) -> Option<f64>| {
+            let v: Vec<f64> = shapes.iter().filter_map(f).collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        MethodRow {
+            method: method.into(),
+            labels: mean(&shapes.iter().map(|s| s.labels).collect::<Vec<_>>()),
+            ptf: avg(|s| s.ptf),
+            chamfer: avg(|s| s.chamfer),
+            shapes_without_prediction: shapes.iter().filter(|s| s.predicted_sharp == 0).count(),
+            seconds_per_cloud: shapes.iter().map(|s| s.seconds).sum::<f64>() / shapes.len().max(1) as f64,
+            shapes,
+        }
+    }
+}
+
+/// The whole evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    /// Settings.
+    pub params: EvalParams,
+    /// Models evaluated.
+    pub models: usize,
+    /// Sharp curves of unsupported types skipped over all models.
+    pub unsupported_curves: usize,
+    /// One row per method, then the two reference rows.
+    pub rows: Vec<MethodRow>,
+}
+
+/// Name of the reference row that keeps true labels without displacement.
+pub const REF_NO_DISPLACEMENT: &str = "true labels, no displacement";
+/// Name of the reference row with true labels and true displacements.
+pub const REF_TRUE_DISPLACEMENT: &str = "true labels and true displacement";
+
+/// Evaluates `detectors` on every model of `dir`; `on_model` is called after each model (for
+/// progress).
+pub fn evaluate(
+    dir: &Path,
+    detectors: &[&dyn Detector],
+    params: &EvalParams,
+    mut on_model: impl FnMut(usize, usize),
+) -> Result<Report, EvalError> {
+    let models = crate::abc::find_models(dir).map_err(|source| EvalError::Dir { path: dir.to_path_buf(), source })?;
+    if models.is_empty() {
+        return Err(EvalError::NoModels(dir.to_path_buf()));
+    }
+    let mut per_method: Vec<Vec<ShapeResult>> = vec![Vec::new(); detectors.len() + 2];
+    let mut unsupported = 0;
+    for (i, (obj, yml)) in models.iter().enumerate() {
+        let gt = load(obj, yml)?;
+        unsupported += gt.unsupported.len();
+        let p = prepare(obj, &gt, i, params)?;
+        for (m, det) in detectors.iter().enumerate() {
+            let t = Instant::now();
+            let f = detect_cloud(&p.points, *det).map_err(|source| EvalError::Detect { model: obj.clone(), source })?;
+            let secs = t.elapsed().as_secs_f64();
+            per_method[m].push(score(&p, &f.detection.sharp, &f.consolidated, secs));
+        }
+        let n = detectors.len();
+        per_method[n].push(score(&p, &p.truth.sharp, &p.points, 0.0));
+        let moved: Vec<[f32; 3]> =
+            p.points.iter().zip(&p.truth.displacement).map(|(q, d)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]]).collect();
+        per_method[n + 1].push(score(&p, &p.truth.sharp, &moved, 0.0));
+        on_model(i + 1, models.len());
+    }
+    let mut names: Vec<String> = detectors.iter().map(|d| d.name().to_string()).collect();
+    names.push(REF_NO_DISPLACEMENT.into());
+    names.push(REF_TRUE_DISPLACEMENT.into());
+    let rows = names.iter().zip(per_method).map(|(n, s)| MethodRow::from_shapes(n, s)).collect();
+    Ok(Report { params: *params, models: models.len(), unsupported_curves: unsupported, rows })
+}
+
+impl Report {
+    /// The Table-2-style markdown table (classification in %, distances ×10⁻²).
+    pub fn table(&self) -> String {
+        let mut s = String::from(
+            "| method | Rec | Pre | IoU | F1 | Acc | Chamfer ×1e-2 | PtF ×1e-2 | s/cloud | shapes w/o prediction |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        );
+        let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.2}", 100.0 * x));
+        for r in &self.rows {
+            let l = r.labels;
+            s.push_str(&format!(
+                "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {} | {:.3} | {} |\n",
+                r.method,
+                100.0 * l.recall,
+                100.0 * l.precision,
+                100.0 * l.iou,
+                100.0 * l.f1,
+                100.0 * l.accuracy,
+                opt(r.chamfer),
+                opt(r.ptf),
+                r.seconds_per_cloud,
+                r.shapes_without_prediction
+            ));
+        }
+        s
+    }
+}
