@@ -79,6 +79,8 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
         });
         pb.inc(1);
     }
+    rows.push(oracle_row(repeat));
+    pb.inc(1);
     pb.finish_and_clear();
     println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
     println!("| operation | points | median (ms) | peak heap above start (MiB) |");
@@ -87,4 +89,43 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
         println!("| {} | {} | {:.1} | {:.0} |", r.what, r.n, r.median_ms, r.extra_mib);
     }
     Ok(())
+}
+
+/// The oracle on 10k points and 100 curves of all four types (the sizing).
+fn oracle_row(repeat: usize) -> Row {
+    use rand::{RngExt, SeedableRng};
+    use sfcnet::abc::SharpCurve;
+    use sfcnet::curves::{BSpline, CircleArc, EllipseArc, Segment, V3};
+    use sfcnet::oracle::{CurveIndex, INDEX_SPACING, label};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let mut v = |s: f64| V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s));
+    let mut curves = Vec::new();
+    for i in 0..100 {
+        let (c, x0, y0) = (v(0.8), v(1.0).normalize(), v(1.0));
+        let y = x0.cross(&y0).normalize();
+        curves.push(match i % 4 {
+            0 => SharpCurve::Segment(Segment { a: c, b: c + v(0.4) }),
+            1 => SharpCurve::Circle(CircleArc::full(c, 0.1, x0, y)),
+            2 => SharpCurve::Ellipse(EllipseArc {
+                center: c,
+                a: 0.15,
+                b: 0.05,
+                x_axis: x0,
+                y_axis: y,
+                start: 0.0,
+                sweep: 4.0,
+            }),
+            _ => {
+                let poles: Vec<V3> = (0..5).map(|_| c + v(0.2)).collect();
+                let knots = [0.0, 0.0, 0.0, 0.0, 0.5, 1.0, 1.0, 1.0, 1.0];
+                SharpCurve::BSpline(BSpline::new(3, &knots, &poles, None, false).expect("valid spline"))
+            }
+        });
+    }
+    let pts: Vec<[f32; 3]> = (0..10_000).map(|_| v(1.0)).map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect();
+    let index = CurveIndex::new(curves, INDEX_SPACING);
+    let (t, m) = time(repeat, || {
+        label(&pts, &index, 0.03);
+    });
+    Row { what: "oracle: label 10k points against 100 curves".into(), n: 10_000, median_ms: t, extra_mib: m }
 }
