@@ -95,6 +95,23 @@ impl SharpCurve {
         self.curve().closest(q)
     }
 
+    /// The curve under a rotation about the origin.
+    pub fn rotated(&self, r: &nalgebra::Rotation3<f64>) -> SharpCurve {
+        match self {
+            SharpCurve::Segment(s) => SharpCurve::Segment(Segment { a: r * s.a, b: r * s.b }),
+            SharpCurve::Circle(c) => {
+                SharpCurve::Circle(CircleArc { center: r * c.center, x_axis: r * c.x_axis, y_axis: r * c.y_axis, ..*c })
+            }
+            SharpCurve::Ellipse(e) => SharpCurve::Ellipse(EllipseArc {
+                center: r * e.center,
+                x_axis: r * e.x_axis,
+                y_axis: r * e.y_axis,
+                ..*e
+            }),
+            SharpCurve::BSpline(b) => SharpCurve::BSpline(b.map_poles(|p| r * p)),
+        }
+    }
+
     /// Applies `p ↦ (p − center) / scale` to the curve (the normalisation of the foundation).
     pub fn normalized(&self, center: &V3, scale: f64) -> SharpCurve {
         let f = |p: &V3| (p - center) / scale;
@@ -106,7 +123,7 @@ impl SharpCurve {
             SharpCurve::Ellipse(e) => {
                 SharpCurve::Ellipse(EllipseArc { center: f(&e.center), a: e.a / scale, b: e.b / scale, ..*e })
             }
-            SharpCurve::BSpline(b) => SharpCurve::BSpline(b.transformed(center, scale)),
+            SharpCurve::BSpline(b) => SharpCurve::BSpline(b.map_poles(|p| f(&p))),
         }
     }
 }

@@ -37,6 +37,7 @@ pub mod output;
 pub mod progress;
 pub mod sampling;
 pub mod shapes;
+pub mod synth;
 
 pub use cloud::{Attribute, PointCloud, Scalar};
 pub use normalize::Normalization;

@@ -55,6 +55,9 @@ pub struct BSpline {
     hi: f64,
     periodic: bool,
     closed: bool,
+    /// The poles and knots as given (before periodic wrapping), for writing the curve back.
+    source_poles: Vec<V3>,
+    source_knots: Vec<f64>,
 }
 
 impl BSpline {
@@ -95,6 +98,7 @@ impl BSpline {
             None => vec![1.0; n],
         };
         let hom = |i: usize| [poles[i].x * w[i], poles[i].y * w[i], poles[i].z * w[i], w[i]];
+        let src_knots = knots.to_vec();
         let (knots, hpoles, lo, hi) = if knots.len() == n + degree + 1 {
             (knots.to_vec(), (0..n).map(hom).collect::<Vec<_>>(), knots[degree], knots[n])
         } else if periodic && knots.len() == n + 1 {
@@ -113,30 +117,52 @@ impl BSpline {
         if hi <= lo {
             return Err(BSplineError::Knots);
         }
-        let mut s = BSpline { degree, knots, poles: hpoles, lo, hi, periodic, closed: periodic };
+        let mut s = BSpline {
+            degree,
+            knots,
+            poles: hpoles,
+            lo,
+            hi,
+            periodic,
+            closed: periodic,
+            source_poles: poles.to_vec(),
+            source_knots: src_knots,
+        };
         let gap = (s.eval(lo) - s.eval(hi)).norm();
         let scale = poles.iter().map(|p| (p - poles[0]).norm()).fold(0.0, f64::max).max(1e-300);
         s.closed = periodic || gap <= 1e-9 * scale;
         Ok(s)
     }
 
-    /// The same curve under `p ↦ (p − center) / scale` (a rational curve's weights are
-    /// unchanged by a similarity).
-    pub fn transformed(&self, center: &V3, scale: f64) -> BSpline {
+    /// The same curve with every pole mapped by `f` (exact for affine maps, rational curves
+    /// included, since the weights stay with their poles).
+    pub fn map_poles(&self, f: impl Fn(V3) -> V3) -> BSpline {
         let poles = self
             .poles
             .iter()
             .map(|h| {
                 let w = h[3];
-                [
-                    (h[0] / w - center.x) / scale * w,
-                    (h[1] / w - center.y) / scale * w,
-                    (h[2] / w - center.z) / scale * w,
-                    w,
-                ]
+                let q = f(V3::new(h[0] / w, h[1] / w, h[2] / w));
+                [q.x * w, q.y * w, q.z * w, w]
             })
             .collect();
-        BSpline { poles, ..self.clone() }
+        let source_poles = self.source_poles.iter().map(|&p| f(p)).collect();
+        BSpline { poles, source_poles, ..self.clone() }
+    }
+
+    /// The poles as given.
+    pub fn poles(&self) -> &[V3] {
+        &self.source_poles
+    }
+
+    /// The knots as given.
+    pub fn source_knots(&self) -> &[f64] {
+        &self.source_knots
+    }
+
+    /// Whether the curve was built periodic.
+    pub fn is_periodic(&self) -> bool {
+        self.periodic
     }
 
     /// The parameter domain `[lo, hi]`.

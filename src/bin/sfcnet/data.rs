@@ -18,6 +18,24 @@ pub enum Frame {
 
 #[derive(Subcommand)]
 pub enum DataCommand {
+    /// Generate synthetic CAD models with exact sharp curves, in ABC's format.
+    ///
+    /// Writes DIR/part_NNNNN.obj and DIR/part_NNNNN_features.yml for N models; model i depends
+    /// only on (--seed, i), so a larger --count extends a set without changing it.
+    Synth {
+        /// Number of models.
+        #[arg(long)]
+        count: usize,
+        /// Seed of the set.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Output folder (created when missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Dihedral angle (degrees) above which a crease is sharp.
+        #[arg(long, default_value_t = 30.0)]
+        sharp_angle: f64,
+    },
     /// Label given points against a model's sharp curves (the point-to-feature oracle).
     ///
     /// Writes the points (noised when --noise > 0) with vertex properties sharp (uchar: distance
@@ -53,6 +71,22 @@ pub enum DataCommand {
 
 pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
     match cmd {
+        DataCommand::Synth { count, seed, out, sharp_angle } => {
+            std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+            let params = sfcnet::synth::SynthParams { sharp_angle_deg: sharp_angle, ..Default::default() };
+            let pb = sfcnet::progress::bar(count as u64, "generating", quiet);
+            for i in 0..count {
+                let m = sfcnet::synth::generate(sfcnet::synth::model_seed(seed, i), &params);
+                sfcnet::synth::write::write_model(&m, &out, &format!("part_{i:05}"))
+                    .map_err(|e| format!("{}: {e}", out.display()))?;
+                pb.inc(1);
+            }
+            pb.finish_and_clear();
+            if !quiet {
+                println!("wrote {count} models to {}", out.display());
+            }
+            Ok(())
+        }
         DataCommand::Label { mesh, features, points, noise, dmax, frame, seed, output } => {
             let gt = sfcnet::abc::load(&mesh, &features).map_err(|e| e.to_string())?;
             let (ngt, norm) = gt.normalized().map_err(|e| format!("{}: {e}", mesh.display()))?;
