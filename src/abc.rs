@@ -7,10 +7,12 @@
 //!   [`GroundTruth::unsupported`], never dropped silently;
 //! - a `Line` becomes the segment between the extreme vertices of `vert_indices` along its
 //!   `direction` (first and last vertex when there is no direction);
-//! - a `Circle`/`Ellipse` covers the angular range of its vertices: angles are sorted and the
-//!   largest gap between neighbours is the part not covered, unless the first and last index
-//!   coincide or that gap is no larger than [`CLOSED_GAP_FACTOR`] times the mean of the others
-//!   (and under 45°), in which case the curve is closed;
+//! - a `Circle`/`Ellipse` covers the range of its `vert_parameters` (angle, or eccentric
+//!   anomaly) when they are given and each puts the curve within 1e-4 of its vertex (relative to
+//!   the radius); otherwise the angular range of its vertices: angles are sorted and the largest
+//!   gap between neighbours is the part not covered, unless the first and last index coincide
+//!   or that gap is no larger than [`CLOSED_GAP_FACTOR`] times the mean of the others (and under
+//!   45°), in which case the curve is closed;
 //! - an ellipse's centre is the midpoint of its foci, `x_axis` its major direction;
 //! - a `BSpline` uses `degree`, `knots`, `poles`, `weights` (when `rational`) and `periodic`
 //!   (or `closed` with a `poles + 1` knot vector); degree 1 is the polyline through its poles.
@@ -162,6 +164,8 @@ struct RawCurve {
     sharp: bool,
     #[serde(default)]
     vert_indices: Vec<i64>,
+    #[serde(default)]
+    vert_parameters: Vec<f64>,
     location: Option<[f64; 3]>,
     direction: Option<[f64; 3]>,
     radius: Option<f64>,
@@ -260,6 +264,24 @@ fn angular_extent(angles: &[f64], first_equals_last: bool) -> (f64, f64) {
     (start, TAU - gmax)
 }
 
+/// The range `(start, sweep)` of `vert_parameters`, when they agree with the vertices.
+fn parameter_extent(raw: &RawCurve, verts: &[V3], at: impl Fn(f64) -> V3, size: f64) -> Option<(f64, f64)> {
+    use std::f64::consts::TAU;
+    let ps = &raw.vert_parameters;
+    if ps.len() != verts.len() || ps.len() < 2 || ps.iter().any(|p| !p.is_finite()) {
+        return None;
+    }
+    if ps.iter().zip(verts).any(|(&u, v)| (at(u) - v).norm() > 1e-4 * size + 1e-9) {
+        return None;
+    }
+    let (lo, hi) = ps.iter().fold((f64::MAX, f64::MIN), |(l, h), &u| (l.min(u), h.max(u)));
+    let sweep = hi - lo;
+    if sweep <= 0.0 {
+        return None;
+    }
+    Some(if sweep >= TAU - 1e-9 { (lo, TAU) } else { (lo, sweep) })
+}
+
 fn convert(raw: &RawCurve, mesh: &TriMesh) -> Result<Option<SharpCurve>, String> {
     let verts = vertices(raw, mesh)?;
     let closed_idx = raw.vert_indices.len() > 2 && raw.vert_indices.first() == raw.vert_indices.last();
@@ -289,7 +311,10 @@ fn convert(raw: &RawCurve, mesh: &TriMesh) -> Result<Option<SharpCurve>, String>
             let x = unit(v3(need(raw.x_axis, "x_axis")?), "x_axis")?;
             let y = unit(v3(need(raw.y_axis, "y_axis")?), "y_axis")?;
             let angles: Vec<f64> = verts.iter().map(|p| (p - center).dot(&y).atan2((p - center).dot(&x))).collect();
-            let (start, sweep) = angular_extent(&angles, closed_idx);
+            let at = |u: f64| center + (x * u.cos() + y * u.sin()) * radius;
+            let (start, sweep) = parameter_extent(raw, &verts, at, radius)
+                .filter(|_| !closed_idx)
+                .unwrap_or_else(|| angular_extent(&angles, closed_idx));
             SharpCurve::Circle(CircleArc { center, radius, x_axis: x, y_axis: y, start, sweep })
         }
         "Ellipse" => {
@@ -306,7 +331,10 @@ fn convert(raw: &RawCurve, mesh: &TriMesh) -> Result<Option<SharpCurve>, String>
             // Eccentric anomaly of each vertex.
             let angles: Vec<f64> =
                 verts.iter().map(|p| ((p - center).dot(&y) / b).atan2((p - center).dot(&x) / a)).collect();
-            let (start, sweep) = angular_extent(&angles, closed_idx);
+            let at = |u: f64| center + x * (a * u.cos()) + y * (b * u.sin());
+            let (start, sweep) = parameter_extent(raw, &verts, at, a)
+                .filter(|_| !closed_idx)
+                .unwrap_or_else(|| angular_extent(&angles, closed_idx));
             SharpCurve::Ellipse(EllipseArc { center, a, b, x_axis: x, y_axis: y, start, sweep })
         }
         "BSpline" => {

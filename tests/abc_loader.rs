@@ -123,3 +123,25 @@ fn malformed_files_name_the_file_and_curve() {
         load_with("curves:\n- type: Line\n  sharp: true\n  vert_indices: [0, 1]\n  direction: [0, 0, 0]\n").to_string();
     assert!(e.contains("`direction` is zero"), "{e}");
 }
+
+#[test]
+fn vert_parameters_give_the_exact_extent_of_a_nearly_closed_arc() {
+    // 16 vertices of the cylinder's bottom ring, 0° to 337.5°: the gap heuristic alone would call
+    // it closed; the parameters say it stops 22.5° short.
+    let (o, _) = fixture("cylinder");
+    let t = tempfile::tempdir().unwrap();
+    let params: Vec<String> = (0..16).map(|i| format!("{}", std::f64::consts::TAU * i as f64 / 16.0)).collect();
+    let yml = format!(
+        "curves:\n- type: Circle\n  sharp: true\n  location: [0, 0, 0]\n  radius: 1.0\n  x_axis: [1, 0, 0]\n  y_axis: [0, 1, 0]\n  vert_indices: [{}]\n  vert_parameters: [{}]\n",
+        (0..16).map(|i| i.to_string()).collect::<Vec<_>>().join(", "),
+        params.join(", ")
+    );
+    let f = t.path().join("arc.yml");
+    std::fs::write(&f, &yml).unwrap();
+    let SharpCurve::Circle(c) = &load(&o, &f).unwrap().curves[0] else { panic!("not a circle") };
+    assert!((c.sweep - std::f64::consts::TAU * 15.0 / 16.0).abs() < 1e-9, "{}", c.sweep);
+    // Parameters that contradict the vertices are ignored (the heuristic decides: closed).
+    std::fs::write(&f, yml.replace("vert_parameters: [0,", "vert_parameters: [3,")).unwrap();
+    let SharpCurve::Circle(c) = &load(&o, &f).unwrap().curves[0] else { panic!("not a circle") };
+    assert!(c.sweep >= std::f64::consts::TAU);
+}
