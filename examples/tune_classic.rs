@@ -1,94 +1,62 @@
-//! Measures the classic detector's F1 over a grid of parameters on analytic solids with exact
-//! creases (random boxes, cylinders and spheres, 10k points, normalised to [-1,1]^3, labels:
-//! distance of the noisy point to the nearest crease ≤ 0.03). Prints one table per noise
-//! level; `docs/classic-detector.md` quotes it.
+//! Measures the classic detector's mean F1 over a grid of parameters on the synthetic validation
+//! split (or any ABC-format folder), at noise 0, 0.01 and 0.02 with d_max 0.03, labels from the
+//! oracle. `docs/classic-detector.md` quotes its output.
 //!
-//! Run: `cargo run --release --example tune_classic [shapes-per-kind]`
+//! Run: `cargo run --release -- data synth --count 200 --seed 2 --out data/val`, then
+//!      `cargo run --release --example tune_classic data/val [points]`
 
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use sfcnet::Normalization;
+use std::path::PathBuf;
+
+use sfcnet::abc::{find_models, load};
 use sfcnet::detect::classic::{Threshold, surface_variation_scores, threshold_for};
+use sfcnet::eval::{EvalParams, prepare};
 use sfcnet::metrics::{label_metrics, mean};
-use sfcnet::shapes::{Solid, sample_union};
-
-fn shapes(per_kind: usize, seed: u64) -> Vec<Solid> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut out = Vec::new();
-    for _ in 0..per_kind {
-        let e = [rng.random_range(0.3..1.0f32), rng.random_range(0.3..1.0f32), rng.random_range(0.3..1.0f32)];
-        out.push(Solid::Box { min: [0.0; 3], max: e });
-        out.push(Solid::Cylinder {
-            base: [0.0; 3],
-            radius: rng.random_range(0.2..0.6),
-            height: rng.random_range(0.3..1.0),
-        });
-    }
-    for _ in 0..per_kind.div_ceil(2) {
-        out.push(Solid::Sphere { center: [0.0; 3], radius: 1.0 });
-    }
-    out
-}
 
 fn main() {
-    let per_kind: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(6);
-    let solids = shapes(per_kind, 7);
-    let ks = [8usize, 16, 24, 32, 48];
-    let fixed = [0.03f32, 0.06, 0.09, 0.12, 0.15, 0.2, 0.25, 0.3];
+    let dir: PathBuf = std::env::args().nth(1).unwrap_or_else(|| "data/val".into()).into();
+    let points: usize = std::env::args().nth(2).and_then(|a| a.parse().ok()).unwrap_or(10_000);
+    let models = find_models(&dir).expect("readable folder");
+    let ks = [16usize, 24, 32];
+    let fixed = [0.06f32, 0.09, 0.12, 0.15, 0.2, 0.25, 0.3];
     let adaptive = [
-        (0.03f32, 3.0f32),
-        (0.06, 3.0),
+        (0.06f32, 3.0f32),
         (0.09, 3.0),
         (0.12, 3.0),
-        (0.06, 6.0),
-        (0.09, 6.0),
+        (0.15, 3.0),
+        (0.09, 1.5),
+        (0.12, 1.5),
+        (0.15, 1.5),
+        (0.12, 2.0),
+        (0.15, 2.0),
+        (0.12, 1.0),
+        (0.15, 1.0),
         (0.12, 6.0),
-        (0.15, 6.0),
-        (0.09, 10.0),
-        (0.15, 10.0),
     ];
     for noise in [0.0f32, 0.01, 0.02] {
-        // Per shape: noisy normalised points and their true labels.
-        let data: Vec<(Vec<[f32; 3]>, Vec<bool>)> = solids
+        let params = EvalParams { points, noise, ..Default::default() };
+        let data: Vec<_> = models
             .iter()
             .enumerate()
-            .map(|(i, s)| {
-                let clean = sample_union(std::slice::from_ref(s), 10_000, 0.0, 100 + i as u64);
-                let norm = Normalization::fit(&clean).expect("non-empty");
-                let mut rng = ChaCha8Rng::seed_from_u64(500 + i as u64);
-                let pts: Vec<[f32; 3]> = clean
-                    .iter()
-                    .map(|&p| norm.apply(p).map(|c| c + noise * (2.0 * rng.random::<f32>() - 1.0)))
-                    .collect();
-                let creases = s.creases();
-                let truth = pts
-                    .iter()
-                    .map(|&p| {
-                        let q = norm.invert(p);
-                        creases.iter().map(|c| c.distance(q)).fold(f32::INFINITY, f32::min) / norm.scale as f32 <= 0.03
-                    })
-                    .collect();
-                (pts, truth)
-            })
+            .map(|(i, (o, y))| prepare(o, &load(o, y).expect("model"), i, &params).expect("prepared"))
             .collect();
-        println!("\nnoise {noise}: mean F1 over {} shapes (boxes, cylinders, spheres)", data.len());
-        println!(
-            "| k | {} | {} |",
-            fixed.map(|t| format!("fixed {t}")).join(" | "),
-            adaptive.map(|(f, s)| format!("adaptive {f}/{s}")).join(" | ")
-        );
-        println!("|---|{}|", vec!["---:"; fixed.len() + adaptive.len()].join("|"));
+        println!("\nnoise {noise}, d_max 0.03: mean F1 over {} models of {}", data.len(), dir.display());
+        let head: Vec<String> = fixed
+            .iter()
+            .map(|t| format!("fixed {t}"))
+            .chain(adaptive.iter().map(|(f, s)| format!("adaptive {f}/{s}")))
+            .collect();
+        println!("| k | {} |", head.join(" | "));
+        println!("|---|{}|", vec!["---:"; head.len()].join("|"));
         for k in ks {
             let scores: Vec<Vec<f32>> =
-                data.iter().map(|(p, _)| surface_variation_scores(p, k).expect("scores")).collect();
+                data.iter().map(|p| surface_variation_scores(&p.points, k).expect("scores")).collect();
             let eval = |rule: Threshold| {
                 let ms: Vec<_> = scores
                     .iter()
                     .zip(&data)
-                    .map(|(s, (_, t))| {
+                    .map(|(s, p)| {
                         let th = threshold_for(s, rule);
-                        let pred: Vec<bool> = s.iter().map(|&v| v > th).collect();
-                        label_metrics(&pred, t)
+                        label_metrics(&s.iter().map(|&v| v > th).collect::<Vec<_>>(), &p.truth.sharp)
                     })
                     .collect();
                 mean(&ms).f1

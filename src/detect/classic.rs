@@ -35,11 +35,11 @@ pub enum Threshold {
 /// Default neighbourhood size.
 pub const DEFAULT_K: usize = 24;
 /// Default fixed threshold on the score.
-pub const DEFAULT_FIXED: f32 = 0.2;
+pub const DEFAULT_FIXED: f32 = 0.15;
 /// Default adaptive floor.
 pub const DEFAULT_FLOOR: f32 = 0.15;
 /// Default adaptive spread.
-pub const DEFAULT_SPREAD: f32 = 6.0;
+pub const DEFAULT_SPREAD: f32 = 1.0;
 
 impl Default for Threshold {
     fn default() -> Self {
