@@ -32,7 +32,7 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
 pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
-    let pb = sfcnet::progress::bar((sizes.len() * 2 + 5) as u64, "bench", quiet);
+    let pb = sfcnet::progress::bar((sizes.len() * 2 + 7) as u64, "bench", quiet);
     let mut rows = Vec::new();
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
@@ -80,6 +80,7 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
         pb.inc(1);
     }
     rows.push(oracle_row(repeat));
+    rows.push(eval_row(repeat)?);
     pb.inc(1);
     pb.finish_and_clear();
     println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
@@ -128,4 +129,28 @@ fn oracle_row(repeat: usize) -> Row {
         label(&pts, &index, 0.03);
     });
     Row { what: "oracle: label 10k points against 100 curves".into(), n: 10_000, median_ms: t, extra_mib: m }
+}
+
+/// One evaluation step on a synthetic model: sample 10k points, add noise, label with the
+/// oracle, run the classic detector and score it (what `sfcnet eval` does per cloud).
+fn eval_row(repeat: usize) -> Result<Row, String> {
+    use sfcnet::eval::{EvalParams, prepare, score};
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, 0), &Default::default());
+    sfcnet::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
+    let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
+    let gt = sfcnet::abc::load(&obj, &yml).map_err(|e| e.to_string())?;
+    let params = EvalParams::default();
+    let det = ClassicDetector::default();
+    let (t, m) = time(repeat, || {
+        let p = prepare(&obj, &gt, 0, &params).expect("bench prepare");
+        let f = sfcnet::detect::detect_cloud(&p.points, &det).expect("bench detect");
+        score(&p, &f.detection.sharp, &f.consolidated, 0.0);
+    });
+    Ok(Row {
+        what: "eval: sample + noise + oracle + classic + metrics, one synthetic model".into(),
+        n: params.points,
+        median_ms: t,
+        extra_mib: m,
+    })
 }
