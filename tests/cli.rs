@@ -104,6 +104,27 @@ fn info_and_errors() {
 
 const ABC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/abc");
 
+/// Runs `sfcnet data label` on the cube fixture.
+fn label_cube(points: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    sfcnet()
+        .args([
+            "data",
+            "label",
+            "-q",
+            "--mesh",
+            &format!("{ABC}/cube.obj"),
+            "--features",
+            &format!("{ABC}/cube_features.yml"),
+        ])
+        .args(extra)
+        .arg("--points")
+        .arg(points)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn data_label_in_both_frames() {
     let d = tempfile::tempdir().unwrap();
@@ -111,24 +132,7 @@ fn data_label_in_both_frames() {
     let pts = d.path().join("p.xyz");
     std::fs::write(&pts, "0.5 0 0\n0.5 0.01 0\n0.5 0.5 0\n").unwrap();
     let out = d.path().join("l.ply");
-    let st = sfcnet()
-        .args([
-            "data",
-            "label",
-            "-q",
-            "--frame",
-            "mesh",
-            "--mesh",
-            &format!("{ABC}/cube.obj"),
-            "--features",
-            &format!("{ABC}/cube_features.yml"),
-            "--points",
-        ])
-        .arg(&pts)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let st = label_cube(&pts, &out, &["--frame", "mesh"]);
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let c = read_cloud(&out, None).unwrap();
     // d_max 0.03 normalised = 0.015 in mesh units (the cube's half side is 0.5).
@@ -138,22 +142,7 @@ fn data_label_in_both_frames() {
     assert!((c.attribute("dy").unwrap().get(1) + 0.01).abs() < 1e-6);
     // The same points in the normalised frame: (0.5, 0.01, 0) ↦ (0, −0.98, −1), 0.02 from the edge.
     std::fs::write(&pts, "0 -0.98 -1\n").unwrap();
-    let st = sfcnet()
-        .args([
-            "data",
-            "label",
-            "-q",
-            "--mesh",
-            &format!("{ABC}/cube.obj"),
-            "--features",
-            &format!("{ABC}/cube_features.yml"),
-            "--points",
-        ])
-        .arg(&pts)
-        .arg("-o")
-        .arg(&out)
-        .status()
-        .unwrap();
+    let st = label_cube(&pts, &out, &[]).status;
     assert!(st.success());
     let c = read_cloud(&out, None).unwrap();
     assert!((c.attribute("distance").unwrap().get(0) - 0.02).abs() < 1e-6);

@@ -242,28 +242,8 @@ fn rand_kind_profile(rng: &mut ChaCha8Rng, c: V2, r: f64, small: bool) -> Profil
 /// Rotates a profile built around the origin by `rot`, after moving it by `pre`, then centres it at `c`.
 fn rotate_profile(p: &Profile, c: V2, rot: f64, pre: V2) -> Profile {
     let (cs, sn) = (rot.cos(), rot.sin());
-    let r = |v: V2| V2::new(v.x * cs - v.y * sn, v.x * sn + v.y * cs);
-    let m = |v: &V2| c + r(v + pre);
-    Profile {
-        pieces: p
-            .pieces
-            .iter()
-            .map(|q| match q {
-                Piece::Line(a, b) => Piece::Line(m(a), m(b)),
-                Piece::Arc { c: cc, a, b, x, y, start, sweep, circle } => Piece::Arc {
-                    c: m(cc),
-                    a: *a,
-                    b: *b,
-                    x: r(*x),
-                    y: r(*y),
-                    start: *start,
-                    sweep: *sweep,
-                    circle: *circle,
-                },
-                Piece::Spline { poles } => Piece::Spline { poles: poles.iter().map(m).collect() },
-            })
-            .collect(),
-    }
+    let r = move |v: V2| V2::new(v.x * cs - v.y * sn, v.x * sn + v.y * cs);
+    p.rigid(|v| c + r(v + pre), r)
 }
 
 /// Whether polyline `inner` lies inside polygon `outer` at least `margin` from its boundary.

@@ -254,24 +254,29 @@ impl Profile {
 
     /// The profile moved by `d`.
     pub fn translated(&self, d: V2) -> Profile {
-        let m = |p: &V2| p + d;
+        self.rigid(|p| p + d, |v| v)
+    }
+
+    /// The profile under a rigid motion given by its action on points (`point`) and on
+    /// directions (`dir`): arcs keep their radii, their axes turn with `dir`.
+    pub fn rigid(&self, point: impl Fn(&V2) -> V2, dir: impl Fn(V2) -> V2) -> Profile {
         Profile {
             pieces: self
                 .pieces
                 .iter()
-                .map(|p| match p {
-                    Piece::Line(a, b) => Piece::Line(m(a), m(b)),
+                .map(|q| match q {
+                    Piece::Line(a, b) => Piece::Line(point(a), point(b)),
                     Piece::Arc { c, a, b, x, y, start, sweep, circle } => Piece::Arc {
-                        c: m(c),
+                        c: point(c),
                         a: *a,
                         b: *b,
-                        x: *x,
-                        y: *y,
+                        x: dir(*x),
+                        y: dir(*y),
                         start: *start,
                         sweep: *sweep,
                         circle: *circle,
                     },
-                    Piece::Spline { poles } => Piece::Spline { poles: poles.iter().map(m).collect() },
+                    Piece::Spline { poles } => Piece::Spline { poles: poles.iter().map(&point).collect() },
                 })
                 .collect(),
         }
