@@ -99,7 +99,11 @@ impl Piece {
             // ear-clipping triangulation emit zero-area triangles.
             Piece::Line(..) => 1,
             Piece::Arc { a, b, sweep, .. } => {
-                let by_angle = (sweep.abs() / 7.5f64.to_radians()).ceil();
+                // The tangent turns up to max(a/b, b/a) times faster than the eccentric anomaly
+                // (at the ends of the major axis), so flat ellipses get more points: facets then
+                // meet at most 7.5° apart, well under any sharpness threshold.
+                let ratio = (a / b).max(b / a);
+                let by_angle = (sweep.abs() * ratio / 7.5f64.to_radians()).ceil();
                 let by_len = (a.max(*b) * sweep.abs() / step).ceil();
                 by_angle.max(by_len).max(2.0) as usize
             }
