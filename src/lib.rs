@@ -26,6 +26,7 @@ pub mod consolidate;
 pub mod curves;
 pub mod detect;
 pub mod eval;
+pub mod extract;
 pub mod ffi;
 pub mod io;
 pub mod mesh;

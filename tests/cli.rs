@@ -165,3 +165,39 @@ fn eval_prints_the_table_with_reference_rows_and_json() {
     assert!(rows[1]["ptf"].as_f64().unwrap() > 0.005, "without displacement the points stay off the curves");
     assert_eq!(rows[0]["shapes"].as_array().unwrap().len(), 3);
 }
+
+#[test]
+fn extract_writes_json_obj_and_resampled_cloud() {
+    let d = tempfile::tempdir().unwrap();
+    let (json, obj, res) = (d.path().join("p.json"), d.path().join("l.obj"), d.path().join("r.ply"));
+    let o = sfcnet()
+        .args(["extract", "-q", EXAMPLE, "-o"])
+        .arg(&json)
+        .arg("--obj")
+        .arg(&obj)
+        .args(["--resample", "1.0", "--resampled"])
+        .arg(&res)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["format"], "sfcnet-primitives");
+    let prims = v["primitives"].as_array().unwrap();
+    assert!(!prims.is_empty());
+    assert_eq!(v["assignment"].as_array().unwrap().len(), 5000);
+    // Every inlier's assignment points back at its primitive; samples are at most 1 mm apart.
+    for (i, p) in prims.iter().enumerate() {
+        for j in p["inliers"].as_array().unwrap() {
+            assert_eq!(v["assignment"][j.as_u64().unwrap() as usize].as_u64(), Some(i as u64));
+        }
+        let s = p["samples"].as_array().unwrap();
+        for w in s.windows(2) {
+            let d: f64 =
+                (0..3).map(|k| (w[1][k].as_f64().unwrap() - w[0][k].as_f64().unwrap()).powi(2)).sum::<f64>().sqrt();
+            assert!(d <= 1.0 + 1e-9, "{d}");
+        }
+    }
+    let objt = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(objt.lines().filter(|l| l.starts_with("l ")).count(), prims.len());
+    assert!(!read_cloud(&res, None).unwrap().is_empty());
+}

@@ -4,6 +4,7 @@ mod alloc;
 mod bench;
 mod data;
 mod eval;
+mod extract;
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
@@ -115,6 +116,8 @@ enum Command {
         #[command(subcommand)]
         command: data::DataCommand,
     },
+    /// Fit line segments and circles/arcs to the sharp points (RANSAC).
+    Extract(extract::ExtractArgs),
     /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
     Eval(eval::EvalArgs),
     /// Time file I/O, kNN, the classic detector and the oracle; prints a table of medians.
@@ -183,6 +186,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Data { command } => data::run(command, cli.quiet),
         Command::Eval(args) => eval::run(args, cli.quiet),
+        Command::Extract(args) => extract::run(args, cli.quiet),
         Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
     }
 }

@@ -1,0 +1,146 @@
+//! `sfcnet extract`: lines and circles from a cloud's sharp points.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use sfcnet::detect::{Threshold, detect_cloud};
+use sfcnet::extract::{ExtractParams, extract, to_obj};
+use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
+use sfcnet::{Normalization, PointCloud};
+
+use crate::Method;
+
+#[derive(Args)]
+pub struct ExtractArgs {
+    /// A cloud (detection runs first) or a PLY written by `sfcnet detect` (its `sharp` and
+    /// `dx dy dz` are used).
+    input: PathBuf,
+    /// Output JSON with the primitives (schema in docs/primitives.md).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the primitives as OBJ polylines.
+    #[arg(long)]
+    obj: Option<PathBuf>,
+    /// Resample each primitive at this spacing (input units); the samples go into the JSON.
+    #[arg(long)]
+    resample: Option<f64>,
+    /// With --resample: write the cloud with each primitive's points replaced by its samples.
+    #[arg(long, requires = "resample")]
+    resampled: Option<PathBuf>,
+    /// Detection method (when INPUT has no `sharp` property).
+    #[arg(long, value_enum, default_value = "classic")]
+    method: Method,
+    /// Neighbours per point for the classic detector.
+    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+    k: usize,
+    /// Fixed detection threshold (adaptive when absent).
+    #[arg(long)]
+    threshold: Option<f32>,
+    /// Inlier distance of the fits (input units; default derived from the points).
+    #[arg(long)]
+    inlier_threshold: Option<f32>,
+    /// Largest gap inside a primitive (input units; default derived from the points).
+    #[arg(long)]
+    gap: Option<f32>,
+    /// Fewest points of a primitive.
+    #[arg(long, default_value_t = 8)]
+    min_inliers: usize,
+    /// Seed of the RANSAC sampling.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+/// The sharp points (consolidated) of `cloud`, with their indices in it.
+fn sharp_points(cloud: &PointCloud, a: &ExtractArgs) -> Result<(Vec<[f32; 3]>, Vec<usize>), String> {
+    if let Some(sharp) = cloud.attribute("sharp") {
+        let d: Vec<Vec<f64>> = ["dx", "dy", "dz"]
+            .iter()
+            .map(|n| cloud.attribute(n).map(|x| x.to_f64()).unwrap_or_else(|| vec![0.0; cloud.len()]))
+            .collect();
+        let idx: Vec<usize> = (0..cloud.len()).filter(|&i| sharp.get(i) != 0.0).collect();
+        let pts = idx
+            .iter()
+            .map(|&i| {
+                let p = cloud.positions()[i];
+                [p[0] + d[0][i] as f32, p[1] + d[1][i] as f32, p[2] + d[2][i] as f32]
+            })
+            .collect();
+        return Ok((pts, idx));
+    }
+    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
+    let f = detect_cloud(cloud.positions(), &a.method.detector(a.k, threshold)).map_err(|e| e.to_string())?;
+    let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
+    Ok((idx.iter().map(|&i| f.consolidated[i]).collect(), idx))
+}
+
+pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
+    let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
+    let norm = Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
+    let (pts, idx) = sharp_points(&cloud, &a)?;
+    let local = norm.apply_all(&pts);
+    let to_local = |x: Option<f32>| x.map(|v| (v as f64 / norm.scale) as f32);
+    let params = ExtractParams {
+        threshold: to_local(a.inlier_threshold),
+        gap: to_local(a.gap),
+        min_inliers: a.min_inliers,
+        seed: a.seed,
+        ..Default::default()
+    };
+    let spin = sfcnet::progress::spinner("extracting", quiet);
+    let ex = extract(&local, 1.0, &params);
+    spin.finish_and_clear();
+    let prims: Vec<sfcnet::extract::Primitive> =
+        ex.primitives.iter().map(|p| p.primitive.denormalized(&norm)).collect();
+    let mut assignment: Vec<Option<usize>> = vec![None; cloud.len()];
+    for (j, &i) in idx.iter().enumerate() {
+        assignment[i] = ex.assignment[j];
+    }
+    let items: Vec<serde_json::Value> = ex
+        .primitives
+        .iter()
+        .zip(&prims)
+        .map(|(e, p)| {
+            let mut v = serde_json::to_value(p).unwrap_or_default();
+            v["inliers"] = serde_json::json!(e.inliers.iter().map(|&j| idx[j]).collect::<Vec<_>>());
+            v["rms"] = serde_json::json!(e.rms * norm.scale);
+            if let Some(s) = a.resample {
+                v["samples"] = serde_json::json!(p.sample(s));
+            }
+            v
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "format": "sfcnet-primitives",
+        "version": 1,
+        "units": "input",
+        "inlier_threshold": ex.threshold * norm.scale,
+        "gap": ex.gap * norm.scale,
+        "primitives": items,
+        "assignment": assignment,
+    });
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
+    std::fs::write(&a.output, text).map_err(|e| format!("{}: {e}", a.output.display()))?;
+    if let Some(obj) = &a.obj {
+        std::fs::write(obj, to_obj(&prims)).map_err(|e| format!("{}: {e}", obj.display()))?;
+    }
+    if let (Some(path), Some(s)) = (&a.resampled, a.resample) {
+        let mut out: Vec<[f32; 3]> =
+            (0..cloud.len()).filter(|&i| assignment[i].is_none()).map(|i| cloud.positions()[i]).collect();
+        for p in &prims {
+            out.extend(p.sample(s).into_iter().map(|q| q.map(|c| c as f32)));
+        }
+        let c = PointCloud::try_new(out).map_err(|e| e.to_string())?;
+        write_cloud(path, &c, None, WriteOptions::default()).map_err(|e| e.to_string())?;
+    }
+    if !quiet {
+        let lines = prims.iter().filter(|p| matches!(p, sfcnet::extract::Primitive::Segment { .. })).count();
+        println!(
+            "{}: {} sharp points, {lines} segments, {} circles/arcs, written to {}",
+            a.input.display(),
+            pts.len(),
+            prims.len() - lines,
+            a.output.display()
+        );
+    }
+    Ok(())
+}
