@@ -32,7 +32,7 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
 pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
-    let pb = sfcnet::progress::bar((sizes.len() * 2 + 7) as u64, "bench", quiet);
+    let pb = sfcnet::progress::bar((sizes.len() * 2 + 10) as u64, "bench", quiet);
     let mut rows = Vec::new();
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
@@ -81,6 +81,10 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
     }
     rows.push(oracle_row(repeat));
     rows.push(eval_row(repeat)?);
+    for n in [1_000usize, 10_000, 100_000] {
+        rows.push(extract_row(n, if n > 10_000 { repeat.min(3) } else { repeat }));
+        pb.inc(1);
+    }
     pb.inc(1);
     pb.finish_and_clear();
     println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
@@ -153,4 +157,31 @@ fn eval_row(repeat: usize) -> Result<Row, String> {
         median_ms: t,
         extra_mib: m,
     })
+}
+
+/// Extraction on `n` crease points: the 12 edges of a box and 4 circles, noise ±0.002.
+fn extract_row(n: usize, repeat: usize) -> Row {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(n as u64);
+    let mut pts = Vec::with_capacity(n);
+    let corners = |i: usize| [i & 1, i & 2, i & 4].map(|b| if b == 0 { -0.8f32 } else { 0.8 });
+    while pts.len() < n {
+        let j = pts.len() % 16;
+        let t: f32 = rng.random();
+        let p = if j < 12 {
+            const EDGES: [(usize, usize); 12] =
+                [(0, 1), (0, 2), (0, 4), (1, 3), (1, 5), (2, 3), (2, 6), (3, 7), (4, 5), (4, 6), (5, 7), (6, 7)];
+            let (a, b) = (corners(EDGES[j].0), corners(EDGES[j].1));
+            [0, 1, 2].map(|k| a[k] + t * (b[k] - a[k]))
+        } else {
+            let a = t * std::f32::consts::TAU;
+            let r = 0.1 + 0.1 * (j - 12) as f32;
+            [r * a.cos(), r * a.sin(), 0.8]
+        };
+        pts.push(p.map(|c| c + rng.random_range(-0.002..0.002)));
+    }
+    let (t, m) = time(repeat, || {
+        sfcnet::extract::extract(&pts, 1.0, &sfcnet::extract::ExtractParams::default());
+    });
+    Row { what: "extract: RANSAC segments and circles".into(), n, median_ms: t, extra_mib: m }
 }
