@@ -60,11 +60,14 @@ pub struct EvalParams {
     pub d_max: f32,
     /// Base seed.
     pub seed: u64,
+    /// When set, also extract primitives and match them to the true curves under this
+    /// Hausdorff tolerance (normalised frame), for the first detector.
+    pub extract_tolerance: Option<f64>,
 }
 
 impl Default for EvalParams {
     fn default() -> Self {
-        EvalParams { points: 10_000, noise: DEFAULT_NOISE, d_max: DEFAULT_DMAX, seed: 0 }
+        EvalParams { points: 10_000, noise: DEFAULT_NOISE, d_max: DEFAULT_DMAX, seed: 0, extract_tolerance: None }
     }
 }
 
@@ -172,6 +175,8 @@ pub struct Report {
     pub unsupported_curves: usize,
     /// One row per method, then the two reference rows.
     pub rows: Vec<MethodRow>,
+    /// With `extract_tolerance`: the primitive table (see [`extraction_table`]).
+    pub extraction: Vec<ExtractionRow>,
 }
 
 /// Name of the reference row that keeps true labels without displacement.
@@ -192,6 +197,7 @@ pub fn evaluate(
         return Err(EvalError::NoModels(dir.to_path_buf()));
     }
     let mut per_method: Vec<Vec<ShapeResult>> = vec![Vec::new(); detectors.len() + 2];
+    let mut per_source: [Vec<PrimitiveScore>; 4] = Default::default();
     let mut unsupported = 0;
     for (i, (obj, yml)) in models.iter().enumerate() {
         let gt = load(obj, yml)?;
@@ -202,6 +208,12 @@ pub fn evaluate(
             let f = detect_cloud(&p.points, *det).map_err(|source| EvalError::Detect { model: obj.clone(), source })?;
             let secs = t.elapsed().as_secs_f64();
             per_method[m].push(score(&p, &f.detection.sharp, &f.consolidated, secs));
+            if let (0, Some(tol)) = (m, params.extract_tolerance) {
+                let sc = extraction_scores(&p, &f.detection.sharp, &f.consolidated, tol, params.seed);
+                for (dst, s) in per_source.iter_mut().zip(sc) {
+                    dst.push(s);
+                }
+            }
         }
         let n = detectors.len();
         per_method[n].push(score(&p, &p.truth.sharp, &p.points, 0.0));
@@ -214,7 +226,19 @@ pub fn evaluate(
     names.push(REF_NO_DISPLACEMENT.into());
     names.push(REF_TRUE_DISPLACEMENT.into());
     let rows = names.iter().zip(per_method).map(|(n, s)| MethodRow::from_shapes(n, s)).collect();
-    Ok(Report { params: *params, models: models.len(), unsupported_curves: unsupported, rows })
+    let extraction = match (params.extract_tolerance, detectors.first()) {
+        (Some(_), Some(d)) => {
+            let labels = [
+                "true labels, points not moved".to_string(),
+                format!("{}: raw sharp points", d.name()),
+                format!("{}: consolidated sharp points", d.name()),
+                "true labels and true displacement".to_string(),
+            ];
+            labels.iter().zip(per_source).map(|(l, s)| ExtractionRow::from_shapes(l, s)).collect()
+        }
+        _ => Vec::new(),
+    };
+    Ok(Report { params: *params, models: models.len(), unsupported_curves: unsupported, rows, extraction })
 }
 
 impl Report {
@@ -242,4 +266,194 @@ impl Report {
         }
         s
     }
+}
+
+/// Default Hausdorff tolerance for matching an extracted primitive to a true curve (normalised
+/// frame).
+pub const MATCH_TOLERANCE: f64 = 0.1;
+
+/// How well extracted primitives reproduce a shape's true curves.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PrimitiveScore {
+    /// Extracted primitives.
+    pub extracted: usize,
+    /// True curves.
+    pub curves: usize,
+    /// One-to-one matches under the tolerance.
+    pub matched: usize,
+    /// Mean angle (degrees) between matched segments and their true lines.
+    pub direction_error_deg: Option<f64>,
+    /// Mean centre distance of matched circles to their true circles.
+    pub center_error: Option<f64>,
+    /// Mean absolute radius error of matched circles.
+    pub radius_error: Option<f64>,
+}
+
+impl PrimitiveScore {
+    /// matched / extracted (`None` without primitives).
+    pub fn precision(&self) -> Option<f64> {
+        (self.extracted > 0).then(|| self.matched as f64 / self.extracted as f64)
+    }
+
+    /// matched / curves (`None` without curves).
+    pub fn recall(&self) -> Option<f64> {
+        (self.curves > 0).then(|| self.matched as f64 / self.curves as f64)
+    }
+}
+
+/// Symmetric Hausdorff distance between a primitive and a true curve, from samples at `step`
+/// (exact projection onto the curve in one direction).
+fn hausdorff(prim: &crate::extract::Primitive, curve: &crate::abc::SharpCurve, step: f64) -> f64 {
+    use crate::curves::V3;
+    let ps: Vec<V3> = prim.sample(step).into_iter().map(|p| V3::new(p[0], p[1], p[2])).collect();
+    let cs = curve.curve().sample(step);
+    let a = ps.iter().map(|p| curve.closest(p).distance).fold(0.0, f64::max);
+    let b = cs.iter().map(|c| ps.iter().map(|p| (p - c).norm()).fold(f64::INFINITY, f64::min)).fold(0.0, f64::max);
+    a.max(b)
+}
+
+/// Matches `prims` to `curves` one to one, greedily by Hausdorff distance under `tol`, and
+/// measures the matched pairs' parameter errors.
+pub fn score_primitives(
+    prims: &[crate::extract::Primitive],
+    curves: &[crate::abc::SharpCurve],
+    tol: f64,
+) -> PrimitiveScore {
+    use crate::abc::SharpCurve;
+    use crate::extract::Primitive;
+    let step = tol / 5.0;
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for (i, p) in prims.iter().enumerate() {
+        for (j, c) in curves.iter().enumerate() {
+            // Cheap rejection: the primitive's first sample must be within tol of the curve.
+            let first = p.sample(f64::INFINITY)[0];
+            if c.closest(&crate::curves::V3::new(first[0], first[1], first[2])).distance > tol {
+                continue;
+            }
+            let h = hausdorff(p, c, step);
+            if h <= tol {
+                pairs.push((h, i, j));
+            }
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let (mut used_p, mut used_c) = (vec![false; prims.len()], vec![false; curves.len()]);
+    let (mut dirs, mut centers, mut radii) = (Vec::new(), Vec::new(), Vec::new());
+    let mut matched = 0;
+    for (_, i, j) in pairs {
+        if used_p[i] || used_c[j] {
+            continue;
+        }
+        used_p[i] = true;
+        used_c[j] = true;
+        matched += 1;
+        match (&prims[i], &curves[j]) {
+            (Primitive::Segment { start, end }, SharpCurve::Segment(s)) => {
+                let d = crate::curves::V3::new(end[0] - start[0], end[1] - start[1], end[2] - start[2]).normalize();
+                let t = (s.b - s.a).normalize();
+                dirs.push(d.dot(&t).abs().min(1.0).acos().to_degrees());
+            }
+            (Primitive::Circle { center, radius, .. }, SharpCurve::Circle(c)) => {
+                centers.push((crate::curves::V3::new(center[0], center[1], center[2]) - c.center).norm());
+                radii.push((radius - c.radius).abs());
+            }
+            _ => {}
+        }
+    }
+    let avg = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    PrimitiveScore {
+        extracted: prims.len(),
+        curves: curves.len(),
+        matched,
+        direction_error_deg: avg(&dirs),
+        center_error: avg(&centers),
+        radius_error: avg(&radii),
+    }
+}
+
+/// One row of the extraction table: mean primitive precision and recall over shapes, and the
+/// mean parameter errors.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExtractionRow {
+    /// Where the points came from.
+    pub source: String,
+    /// Mean precision over shapes with primitives.
+    pub precision: Option<f64>,
+    /// Mean recall over shapes.
+    pub recall: Option<f64>,
+    /// Mean direction error over shapes that have one.
+    pub direction_error_deg: Option<f64>,
+    /// Mean centre error.
+    pub center_error: Option<f64>,
+    /// Mean radius error.
+    pub radius_error: Option<f64>,
+    /// Per-shape scores.
+    pub shapes: Vec<PrimitiveScore>,
+}
+
+impl ExtractionRow {
+    /// Aggregates per-shape scores.
+    pub fn from_shapes(source: &str, shapes: Vec<PrimitiveScore>) -> Self {
+        let avg = |v: Vec<f64>| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+        ExtractionRow {
+            source: source.into(),
+            precision: avg(shapes.iter().filter_map(|s| s.precision()).collect()),
+            recall: avg(shapes.iter().filter_map(|s| s.recall()).collect()),
+            direction_error_deg: avg(shapes.iter().filter_map(|s| s.direction_error_deg).collect()),
+            center_error: avg(shapes.iter().filter_map(|s| s.center_error).collect()),
+            radius_error: avg(shapes.iter().filter_map(|s| s.radius_error).collect()),
+            shapes,
+        }
+    }
+}
+
+/// The paper's Figure 8 comparison as a table: primitives extracted from the true labels (points
+/// not moved), from a detector's raw sharp points, from its consolidated ones, and from the true
+/// labels with the true displacement.
+pub fn extraction_table(rows: &[ExtractionRow]) -> String {
+    let mut s = String::from(
+        "| points | primitive precision | primitive recall | direction error (°) | centre error ×1e-2 | radius error ×1e-2 |\n|---|---:|---:|---:|---:|---:|\n",
+    );
+    let pct = |v: Option<f64>| v.map_or("–".into(), |x| format!("{:.1}", 100.0 * x));
+    let deg = |v: Option<f64>| v.map_or("–".into(), |x| format!("{x:.2}"));
+    for r in rows {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} |\n",
+            r.source,
+            pct(r.precision),
+            pct(r.recall),
+            deg(r.direction_error_deg),
+            pct(r.center_error),
+            pct(r.radius_error)
+        ));
+    }
+    s
+}
+
+/// Extraction scores of one prepared model for the four point sources of [`extraction_table`],
+/// given a detection (labels and consolidated positions) of `p.points`.
+pub fn extraction_scores(
+    p: &Prepared,
+    sharp: &[bool],
+    consolidated: &[[f32; 3]],
+    tol: f64,
+    seed: u64,
+) -> [PrimitiveScore; 4] {
+    use crate::extract::{ExtractParams, extract};
+    let pick = |pos: &[[f32; 3]], lab: &[bool]| -> Vec<[f32; 3]> {
+        pos.iter().zip(lab).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
+    };
+    let moved: Vec<[f32; 3]> =
+        p.points.iter().zip(&p.truth.displacement).map(|(q, d)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]]).collect();
+    let sources = [
+        pick(&p.points, &p.truth.sharp),
+        pick(&p.points, sharp),
+        pick(consolidated, sharp),
+        pick(&moved, &p.truth.sharp),
+    ];
+    let params = ExtractParams { seed, ..Default::default() };
+    sources.map(|pts| {
+        let prims: Vec<_> = extract(&pts, 1.0, &params).primitives.into_iter().map(|e| e.primitive).collect();
+        score_primitives(&prims, p.index.curves(), tol)
+    })
 }

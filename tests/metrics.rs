@@ -40,3 +40,37 @@ fn a_method_that_predicts_nothing_is_reported_not_a_crash() {
     assert_eq!(r.rows[0].labels.recall, 0.0);
     assert!(r.table().contains("| classic | 0.00 |"));
 }
+
+#[test]
+fn primitive_matching_by_hand() {
+    use sfcnet::abc::SharpCurve;
+    use sfcnet::curves::{CircleArc, Segment, V3};
+    use sfcnet::eval::score_primitives;
+    use sfcnet::extract::Primitive;
+    let curves = vec![
+        SharpCurve::Segment(Segment { a: V3::new(0.0, 0.0, 0.0), b: V3::new(1.0, 0.0, 0.0) }),
+        SharpCurve::Circle(CircleArc::full(V3::new(0.0, 0.0, 1.0), 0.5, V3::x(), V3::y())),
+        SharpCurve::Segment(Segment { a: V3::new(0.0, 2.0, 0.0), b: V3::new(0.0, 3.0, 0.0) }),
+    ];
+    let tilt = 0.01f64; // the extracted segment ends 0.01 off at x = 1: 0.573° off the true line
+    let prims = vec![
+        Primitive::Segment { start: [0.0, 0.0, 0.0], end: [1.0, tilt, 0.0] },
+        Primitive::Circle {
+            center: [0.02, 0.0, 1.0],
+            normal: [0.0, 0.0, 1.0],
+            x_axis: [1.0, 0.0, 0.0],
+            radius: 0.51,
+            start_angle: 0.0,
+            end_angle: std::f64::consts::TAU,
+            closed: true,
+        },
+        Primitive::Segment { start: [5.0, 5.0, 5.0], end: [6.0, 5.0, 5.0] },
+    ];
+    let s = score_primitives(&prims, &curves, 0.1);
+    assert_eq!((s.extracted, s.curves, s.matched), (3, 3, 2));
+    assert!((s.precision().unwrap() - 2.0 / 3.0).abs() < 1e-12 && (s.recall().unwrap() - 2.0 / 3.0).abs() < 1e-12);
+    assert!((s.direction_error_deg.unwrap() - tilt.atan().to_degrees()).abs() < 1e-9);
+    assert!((s.center_error.unwrap() - 0.02).abs() < 1e-12 && (s.radius_error.unwrap() - 0.01).abs() < 1e-12);
+    // A tolerance below the circle's offset leaves only the segment.
+    assert_eq!(score_primitives(&prims, &curves, 0.025).matched, 1);
+}

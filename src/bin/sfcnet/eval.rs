@@ -34,6 +34,12 @@ pub struct EvalArgs {
     /// Fixed threshold for the classic detector (adaptive when absent).
     #[arg(long)]
     threshold: Option<f32>,
+    /// Also extract primitives (RANSAC) and match them to the true curves (paper's Figure 8).
+    #[arg(long)]
+    extract: bool,
+    /// Hausdorff tolerance for matching primitives to curves (normalised units).
+    #[arg(long, default_value_t = sfcnet::eval::MATCH_TOLERANCE)]
+    match_tol: f64,
     /// Also write every number, per shape, as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -42,7 +48,13 @@ pub struct EvalArgs {
 pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
     let det = a.method.detector(a.k, threshold);
-    let params = EvalParams { points: a.points, noise: a.noise, d_max: a.dmax, seed: a.seed };
+    let params = EvalParams {
+        points: a.points,
+        noise: a.noise,
+        d_max: a.dmax,
+        seed: a.seed,
+        extract_tolerance: a.extract.then_some(a.match_tol),
+    };
     let n = sfcnet::abc::find_models(&a.data).map(|m| m.len()).unwrap_or(0);
     let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
     let detectors: [&dyn Detector; 1] = [&det];
@@ -62,6 +74,10 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         }
     );
     print!("{}", report.table());
+    if !report.extraction.is_empty() {
+        println!("\nprimitives (RANSAC lines and circles) matched to the true curves, Hausdorff ≤ {}:", a.match_tol);
+        print!("{}", sfcnet::eval::extraction_table(&report.extraction));
+    }
     if let Some(path) = a.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
         std::fs::write(&path, text).map_err(|e| format!("{}: {e}", path.display()))?;
