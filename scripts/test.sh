@@ -34,9 +34,10 @@ cargo fmt --all -- --check
 say "cargo clippy"
 cargo clippy --locked --all-targets -- -D warnings
 
+# --release: the same artifacts then serve the CMake build of the static library below.
 say "cargo test"
-cargo test --locked --all-targets
-cargo test --locked --doc
+cargo test --locked --release --all-targets
+cargo test --locked --release --doc
 
 if [ -f cpp/CMakeLists.txt ]; then
   need_apt cmake gcc make
