@@ -25,6 +25,9 @@ need_apt() {
   fi
 }
 
+# MeshLab (headless under Xvfb) checks the reconstruction scripts that sfcnet writes.
+need_apt meshlab xvfb xauth
+
 need_rust_component fmt rustfmt
 need_rust_component clippy clippy
 

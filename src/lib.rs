@@ -28,6 +28,7 @@ pub mod detect;
 pub mod eval;
 pub mod extract;
 pub mod ffi;
+pub mod handoff;
 pub mod io;
 pub mod mesh;
 pub mod metrics;

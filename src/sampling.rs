@@ -22,6 +22,13 @@ use crate::normalize::{Normalization, NormalizeError};
 /// assert!(p.iter().all(|q| q[2] == 0.0 && q[0] + q[1] <= 1.0 + 1e-6));
 /// ```
 pub fn sample_mesh(mesh: &TriMesh, n: usize, seed: u64) -> Vec<[f32; 3]> {
+    sample_mesh_with_normals(mesh, n, seed).0
+}
+
+/// [`sample_mesh`] with each point's face normal (unit, following the triangle's winding:
+/// outward for a consistently oriented closed mesh). The points are the same as
+/// [`sample_mesh`]'s for the same seed.
+pub fn sample_mesh_with_normals(mesh: &TriMesh, n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
     let mut cdf = Vec::with_capacity(mesh.triangles.len());
     let mut total = 0.0f64;
     for t in 0..mesh.triangles.len() {
@@ -29,7 +36,10 @@ pub fn sample_mesh(mesh: &TriMesh, n: usize, seed: u64) -> Vec<[f32; 3]> {
         cdf.push(total);
     }
     if total.is_nan() || total <= 0.0 || mesh.vertices.is_empty() {
-        return (0..n).filter_map(|i| mesh.vertices.get(i % mesh.vertices.len().max(1)).copied()).collect();
+        let pts: Vec<[f32; 3]> =
+            (0..n).filter_map(|i| mesh.vertices.get(i % mesh.vertices.len().max(1)).copied()).collect();
+        let normals = vec![[0.0; 3]; pts.len()];
+        return (pts, normals);
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..n)
@@ -40,9 +50,13 @@ pub fn sample_mesh(mesh: &TriMesh, n: usize, seed: u64) -> Vec<[f32; 3]> {
             let (u, v) = (rng.random::<f64>(), rng.random::<f64>());
             let su = u.sqrt();
             let (wa, wb, wc) = (1.0 - su, su * (1.0 - v), su * v);
-            [0, 1, 2].map(|k| (wa * a[k] + wb * b[k] + wc * c[k]) as f32)
+            let p = [0, 1, 2].map(|k| (wa * a[k] + wb * b[k] + wc * c[k]) as f32);
+            let (e1, e2) = ([0, 1, 2].map(|k| b[k] - a[k]), [0, 1, 2].map(|k| c[k] - a[k]));
+            let nv = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+            let l = (nv[0] * nv[0] + nv[1] * nv[1] + nv[2] * nv[2]).sqrt().max(1e-300);
+            (p, nv.map(|x| (x / l) as f32))
         })
-        .collect()
+        .unzip()
 }
 
 impl GroundTruth {

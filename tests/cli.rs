@@ -201,3 +201,34 @@ fn extract_writes_json_obj_and_resampled_cloud() {
     assert_eq!(objt.lines().filter(|l| l.starts_with("l ")).count(), prims.len());
     assert!(!read_cloud(&res, None).unwrap().is_empty());
 }
+
+#[test]
+fn consolidate_writes_oriented_normals_and_sharp_flags() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("c.ply");
+    let st = sfcnet().args(["consolidate", "-q", EXAMPLE, "--points", "3000", "-o"]).arg(&out).status().unwrap();
+    assert!(st.success());
+    let c = read_cloud(&out, None).unwrap();
+    assert_eq!(c.len(), 3000);
+    let n = c.normals().unwrap();
+    assert!(n.iter().all(|v| ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() - 1.0).abs() < 1e-4));
+    // Points on the bottom face (z ≈ 0) of the part have outward normals pointing down.
+    let bottom: Vec<usize> = (0..c.len())
+        .filter(|&i| {
+            c.positions()[i][2] < 0.2
+                && c.positions()[i][0] > 5.0
+                && c.positions()[i][0] < 75.0
+                && c.positions()[i][1] > 5.0
+                && c.positions()[i][1] < 45.0
+        })
+        .collect();
+    assert!(bottom.len() > 50);
+    assert!(bottom.iter().all(|&i| n[i][2] < -0.9), "bottom normals must point down (outward)");
+    assert!(c.attribute("sharp").is_some());
+    // --join keeps the original points and adds the consolidated sharp ones.
+    let st = sfcnet().args(["consolidate", "-q", EXAMPLE, "--join", "-o"]).arg(&out).status().unwrap();
+    assert!(st.success());
+    let j = read_cloud(&out, None).unwrap();
+    let sharp = j.attribute("sharp").unwrap().to_f64().iter().filter(|&&s| s == 1.0).count();
+    assert_eq!(j.len(), 5000 + sharp);
+}

@@ -2,6 +2,7 @@
 
 mod alloc;
 mod bench;
+mod consolidate;
 mod data;
 mod eval;
 mod extract;
@@ -116,6 +117,9 @@ enum Command {
         #[command(subcommand)]
         command: data::DataCommand,
     },
+    /// Write a reconstruction-ready cloud: sharp points consolidated, subsampled, with
+    /// consistently oriented normals (and optionally a MeshLab Screened Poisson script).
+    Consolidate(consolidate::ConsolidateArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
     Extract(extract::ExtractArgs),
     /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
@@ -187,6 +191,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Data { command } => data::run(command, cli.quiet),
         Command::Eval(args) => eval::run(args, cli.quiet),
         Command::Extract(args) => extract::run(args, cli.quiet),
+        Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
     }
 }

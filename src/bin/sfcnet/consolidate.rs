@@ -1,0 +1,64 @@
+//! `sfcnet consolidate`: a reconstruction-ready cloud (and a MeshLab script to mesh it).
+
+use std::path::PathBuf;
+
+use clap::Args;
+use sfcnet::detect::{Threshold, detect_cloud};
+use sfcnet::handoff::{PoissonParams, SharpPoints, handoff_cloud, screened_poisson_mlx};
+use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
+
+use crate::Method;
+
+#[derive(Args)]
+pub struct ConsolidateArgs {
+    /// Input cloud.
+    input: PathBuf,
+    /// Output cloud with oriented normals and a `sharp` flag (.ply recommended).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Points in the output (farthest-point subsampling; default: as many as the input).
+    #[arg(long)]
+    points: Option<usize>,
+    /// Keep the original sharp points and add their consolidated positions (default: replace).
+    #[arg(long)]
+    join: bool,
+    /// Neighbours for normal estimation and orientation.
+    #[arg(long, default_value_t = 12)]
+    normal_k: usize,
+    /// Also write a MeshLab script that runs Screened Poisson reconstruction on OUTPUT.
+    #[arg(long)]
+    mlx: Option<PathBuf>,
+    /// Poisson reconstruction depth written into the script.
+    #[arg(long, default_value_t = 8)]
+    depth: u32,
+    /// Detection method.
+    #[arg(long, value_enum, default_value = "classic")]
+    method: Method,
+    /// Neighbours per point for the classic detector.
+    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+    k: usize,
+    /// Fixed detection threshold (adaptive when absent).
+    #[arg(long)]
+    threshold: Option<f32>,
+    /// Seed of the subsampling.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+}
+
+pub fn run(a: ConsolidateArgs, quiet: bool) -> Result<(), String> {
+    let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
+    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
+    let f = detect_cloud(cloud.positions(), &a.method.detector(a.k, threshold)).map_err(|e| e.to_string())?;
+    let mode = if a.join { SharpPoints::Join } else { SharpPoints::Replace };
+    let out = handoff_cloud(&cloud, &f, mode, a.points, a.normal_k, a.seed)
+        .map_err(|e| format!("{}: {e}", a.input.display()))?;
+    write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
+    if let Some(mlx) = &a.mlx {
+        let p = PoissonParams { depth: a.depth, ..Default::default() };
+        std::fs::write(mlx, screened_poisson_mlx(&p)).map_err(|e| format!("{}: {e}", mlx.display()))?;
+    }
+    if !quiet {
+        println!("{}: {} points with oriented normals written to {}", a.input.display(), out.len(), a.output.display());
+    }
+    Ok(())
+}
