@@ -25,8 +25,13 @@ need_apt() {
   fi
 }
 
-# MeshLab (headless under Xvfb) checks the reconstruction scripts that sfcnet writes.
-need_apt meshlab xvfb xauth
+# MeshLab (headless under Xvfb) checks the reconstruction scripts that sfcnet writes; Open3D
+# (PyPI, with the shared libraries its wheel needs) runs the Figure-9 Poisson experiment.
+need_apt meshlab xvfb xauth libusb-1.0-0 libgomp1
+if ! python3 -c "import open3d" >/dev/null 2>&1; then
+  say "installing open3d-cpu from PyPI"
+  python3 -m pip install -q open3d-cpu==0.20.0
+fi
 
 need_rust_component fmt rustfmt
 need_rust_component clippy clippy

@@ -168,8 +168,9 @@ pub enum SharpPoints {
 }
 
 /// The reconstruction-ready cloud: positions (consolidated per `mode`), farthest-point
-/// subsampled to `n_points` (all when `None`), PCA normals from `k` neighbours oriented
-/// consistently, and a `sharp` attribute (uchar).
+/// subsampled to `n_points` (all when `None`), PCA normals from `k` neighbours of the input
+/// surface oriented consistently (a consolidated point keeps its original point's normal), and
+/// a `sharp` attribute (uchar).
 ///
 /// # Errors
 /// When the cloud is empty or inconsistent with `features`.
@@ -181,28 +182,33 @@ pub fn handoff_cloud(
     k: usize,
     seed: u64,
 ) -> Result<PointCloud, HandoffError> {
+    // Normals come from the input surface: a consolidated point lies on a crease, where its own
+    // neighbourhood is a line and has no normal, so it keeps the normal of the point it came from.
+    let mut base_normals = estimate_normals(input.positions(), k)?;
+    orient_normals(input.positions(), &mut base_normals, k)?;
     let sharp = &features.detection.sharp;
-    let (mut pts, mut flags): (Vec<[f32; 3]>, Vec<bool>) = match mode {
-        SharpPoints::Replace => (features.consolidated.clone(), sharp.clone()),
+    let (mut pts, mut normals, mut flags): (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<bool>) = match mode {
+        SharpPoints::Replace => (features.consolidated.clone(), base_normals, sharp.clone()),
         SharpPoints::Join => {
             let mut p = input.positions().to_vec();
+            let mut n = base_normals.clone();
             let mut f = vec![false; p.len()];
             for (i, &s) in sharp.iter().enumerate() {
                 if s {
                     p.push(features.consolidated[i]);
+                    n.push(base_normals[i]);
                     f.push(true);
                 }
             }
-            (p, f)
+            (p, n, f)
         }
     };
     if let Some(m) = n_points.filter(|&m| m < pts.len()) {
         let keep = farthest_point_sampling(&pts, m, seed);
         pts = keep.iter().map(|&i| pts[i]).collect();
+        normals = keep.iter().map(|&i| normals[i]).collect();
         flags = keep.iter().map(|&i| flags[i]).collect();
     }
-    let mut normals = estimate_normals(&pts, k)?;
-    orient_normals(&pts, &mut normals, k)?;
     let mut out = PointCloud::try_new(pts)?;
     out.set_normals(Some(normals))?;
     out.add_attribute(Attribute::from_u8("sharp", flags.iter().map(|&s| s as u8).collect()))?;

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sfcnet::detect::{Threshold, detect_cloud};
 use sfcnet::handoff::{PoissonParams, SharpPoints, handoff_cloud, screened_poisson_mlx};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 
@@ -11,7 +10,8 @@ use crate::Method;
 
 #[derive(Args)]
 pub struct ConsolidateArgs {
-    /// Input cloud.
+    /// Input cloud; one that carries `sharp` and `dx dy dz` (from `sfcnet detect` or
+    /// `sfcnet data label`) is used as it is, otherwise detection runs first.
     input: PathBuf,
     /// Output cloud with oriented normals and a `sharp` flag (.ply recommended).
     #[arg(short, long)]
@@ -47,8 +47,7 @@ pub struct ConsolidateArgs {
 
 pub fn run(a: ConsolidateArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
-    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
-    let f = detect_cloud(cloud.positions(), &a.method.detector(a.k, threshold)).map_err(|e| e.to_string())?;
+    let f = crate::features_of(&cloud, a.method, a.k, a.threshold)?;
     let mode = if a.join { SharpPoints::Join } else { SharpPoints::Replace };
     let out = handoff_cloud(&cloud, &f, mode, a.points, a.normal_k, a.seed)
         .map_err(|e| format!("{}: {e}", a.input.display()))?;

@@ -3,7 +3,6 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sfcnet::detect::{Threshold, detect_cloud};
 use sfcnet::extract::{ExtractParams, extract, to_obj};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 use sfcnet::{Normalization, PointCloud};
@@ -52,23 +51,7 @@ pub struct ExtractArgs {
 
 /// The sharp points (consolidated) of `cloud`, with their indices in it.
 fn sharp_points(cloud: &PointCloud, a: &ExtractArgs) -> Result<(Vec<[f32; 3]>, Vec<usize>), String> {
-    if let Some(sharp) = cloud.attribute("sharp") {
-        let d: Vec<Vec<f64>> = ["dx", "dy", "dz"]
-            .iter()
-            .map(|n| cloud.attribute(n).map(|x| x.to_f64()).unwrap_or_else(|| vec![0.0; cloud.len()]))
-            .collect();
-        let idx: Vec<usize> = (0..cloud.len()).filter(|&i| sharp.get(i) != 0.0).collect();
-        let pts = idx
-            .iter()
-            .map(|&i| {
-                let p = cloud.positions()[i];
-                [p[0] + d[0][i] as f32, p[1] + d[1][i] as f32, p[2] + d[2][i] as f32]
-            })
-            .collect();
-        return Ok((pts, idx));
-    }
-    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
-    let f = detect_cloud(cloud.positions(), &a.method.detector(a.k, threshold)).map_err(|e| e.to_string())?;
+    let f = crate::features_of(cloud, a.method, a.k, a.threshold)?;
     let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
     Ok((idx.iter().map(|&i| f.consolidated[i]).collect(), idx))
 }

@@ -41,6 +41,37 @@ pub(crate) enum Method {
     Classic,
 }
 
+/// The detection behind `extract` and `consolidate`: read from a cloud that already carries
+/// `sharp` (and `dx dy dz`, as `sfcnet detect` or `sfcnet data label` write them), else computed.
+pub(crate) fn features_of(
+    cloud: &sfcnet::PointCloud,
+    method: Method,
+    k: usize,
+    threshold: Option<f32>,
+) -> Result<sfcnet::detect::Features, String> {
+    let norm = sfcnet::Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
+    if let Some(sharp) = cloud.attribute("sharp") {
+        let n = cloud.len();
+        let d: Vec<Vec<f64>> = ["dx", "dy", "dz"]
+            .iter()
+            .map(|c| cloud.attribute(c).map(|x| x.to_f64()).unwrap_or_else(|| vec![0.0; n]))
+            .collect();
+        let sharp: Vec<bool> = (0..n).map(|i| sharp.get(i) != 0.0).collect();
+        let displacement: Vec<[f32; 3]> = (0..n)
+            .map(|i| if sharp[i] { [d[0][i] as f32, d[1][i] as f32, d[2][i] as f32] } else { [0.0; 3] })
+            .collect();
+        let score = cloud.attribute("sharpness").map_or_else(
+            || sharp.iter().map(|&s| s as u8 as f32).collect(),
+            |a| a.to_f64().iter().map(|&x| x as f32).collect(),
+        );
+        let detection = sfcnet::detect::Detection { sharp, score, displacement };
+        let consolidated = sfcnet::consolidate::consolidate(cloud.positions(), &detection);
+        return Ok(sfcnet::detect::Features { detection, consolidated, normalization: norm });
+    }
+    let threshold = threshold.map_or(Threshold::default(), Threshold::Fixed);
+    detect_cloud(cloud.positions(), &method.detector(k, threshold)).map_err(|e| e.to_string())
+}
+
 impl Method {
     /// The detector this method names.
     pub(crate) fn detector(self, k: usize, threshold: Threshold) -> ClassicDetector {
