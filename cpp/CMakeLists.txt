@@ -1,6 +1,6 @@
-# Native tests of sfcnet's C ABI (run by scripts/test.sh through ctest).
+# Native tests of sfcnet: the C ABI (ctest) and PCL-based cross-check tools.
 cmake_minimum_required(VERSION 3.19)
-project(sfcnet_native LANGUAGES C)
+project(sfcnet_native LANGUAGES C CXX)
 
 get_filename_component(SFCNET_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
 include("${SFCNET_ROOT}/cmake/SfcnetRustLibrary.cmake")
@@ -11,3 +11,14 @@ set_target_properties(test_c_abi PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON
 target_compile_options(test_c_abi PRIVATE -Wall -Wextra -Werror)
 target_link_libraries(test_c_abi PRIVATE sfcnet::sfcnet)
 add_test(NAME c_abi COMMAND test_c_abi)
+
+# PCL's own RANSAC, an independent implementation that tests/pcl_crosscheck.rs compares with.
+option(SFCNET_WITH_PCL "Build the PCL cross-check tools" ON)
+if(SFCNET_WITH_PCL)
+  find_package(PCL 1.13 REQUIRED COMPONENTS common sample_consensus segmentation)
+  add_executable(ransac_pcl tests/ransac_pcl.cpp)
+  set_target_properties(ransac_pcl PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_include_directories(ransac_pcl PRIVATE ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(ransac_pcl PRIVATE ${PCL_DEFINITIONS})
+  target_link_libraries(ransac_pcl PRIVATE ${PCL_LIBRARIES})
+endif()

@@ -42,17 +42,19 @@ cargo fmt --all -- --check
 say "cargo clippy"
 cargo clippy --locked --all-targets -- -D warnings
 
-# --release: the same artifacts then serve the CMake build of the static library below.
+# The native layer first: its PCL tool is needed by a Rust cross-check test.
+need_apt cmake gcc g++ make libpcl-dev
+say "native build (CMake)"
+cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
+cmake --build target/cpp-build -j2
+export SFCNET_PCL_RANSAC="$PWD/target/cpp-build/ransac_pcl"
+
+# --release: the artifacts of the CMake build of the static library are reused.
 say "cargo test"
 cargo test --locked --release --all-targets
 cargo test --locked --release --doc
 
-if [ -f cpp/CMakeLists.txt ]; then
-  need_apt cmake gcc make
-  say "C/C++ tests (ctest)"
-  cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
-  cmake --build target/cpp-build -j2
-  ctest --test-dir target/cpp-build --output-on-failure
-fi
+say "C/C++ tests (ctest)"
+ctest --test-dir target/cpp-build --output-on-failure
 
 say "all tests passed"
