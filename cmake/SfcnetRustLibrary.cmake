@@ -1,4 +1,5 @@
-# Builds the sfcnet Rust static library with cargo and exposes it as the target sfcnet::sfcnet
+# Builds the sfcnet Rust static library (and the CLI, used by the tests) with cargo and exposes
+# the library as the target sfcnet::sfcnet
 # (C ABI: include/sfcnet/sfcnet.h). Cargo runs on every build and is a no-op when nothing
 # changed; after `cargo fetch` it needs no network.
 #
@@ -9,10 +10,10 @@ find_program(SFCNET_CARGO cargo REQUIRED)
 
 set(SFCNET_STATIC_LIB "${SFCNET_ROOT}/target/release/${CMAKE_STATIC_LIBRARY_PREFIX}sfcnet${CMAKE_STATIC_LIBRARY_SUFFIX}")
 add_custom_target(sfcnet_cargo_build ALL
-  COMMAND "${SFCNET_CARGO}" build --release --lib --locked
+  COMMAND "${SFCNET_CARGO}" build --release --lib --bins --locked
   WORKING_DIRECTORY "${SFCNET_ROOT}"
   BYPRODUCTS "${SFCNET_STATIC_LIB}"
-  COMMENT "cargo build --release --lib (sfcnet)"
+  COMMENT "cargo build --release --lib --bins (sfcnet)"
   USES_TERMINAL)
 
 add_library(sfcnet_c INTERFACE)

@@ -15,10 +15,25 @@ add_test(NAME c_abi COMMAND test_c_abi)
 # PCL's own RANSAC, an independent implementation that tests/pcl_crosscheck.rs compares with.
 option(SFCNET_WITH_PCL "Build the PCL cross-check tools" ON)
 if(SFCNET_WITH_PCL)
-  find_package(PCL 1.13 REQUIRED COMPONENTS common sample_consensus segmentation)
+  find_package(PCL 1.13 REQUIRED COMPONENTS common io sample_consensus segmentation)
   add_executable(ransac_pcl tests/ransac_pcl.cpp)
   set_target_properties(ransac_pcl PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
   target_include_directories(ransac_pcl PRIVATE ${PCL_INCLUDE_DIRS})
   target_compile_definitions(ransac_pcl PRIVATE ${PCL_DEFINITIONS})
   target_link_libraries(ransac_pcl PRIVATE ${PCL_LIBRARIES})
+
+  # The PCL filters, instantiated for the common point types.
+  add_library(sfcnet_pcl STATIC src/sfcnet_pcl.cpp)
+  set_target_properties(sfcnet_pcl PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_include_directories(sfcnet_pcl PUBLIC "${SFCNET_ROOT}/include" ${PCL_INCLUDE_DIRS})
+  target_compile_definitions(sfcnet_pcl PUBLIC ${PCL_DEFINITIONS})
+  target_link_libraries(sfcnet_pcl PUBLIC sfcnet::sfcnet ${PCL_LIBRARIES})
+
+  find_package(GTest REQUIRED)
+  add_executable(test_pcl_filters tests/test_pcl_filters.cpp)
+  set_target_properties(test_pcl_filters PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_compile_definitions(test_pcl_filters PRIVATE
+    SFCNET_CLI="${SFCNET_ROOT}/target/release/sfcnet" SFCNET_EXAMPLE="${SFCNET_ROOT}/examples/data/part.ply")
+  target_link_libraries(test_pcl_filters PRIVATE sfcnet_pcl GTest::gtest GTest::gtest_main)
+  add_test(NAME pcl_filters COMMAND test_pcl_filters)
 endif()

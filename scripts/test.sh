@@ -43,7 +43,7 @@ say "cargo clippy"
 cargo clippy --locked --all-targets -- -D warnings
 
 # The native layer first: its PCL tool is needed by a Rust cross-check test.
-need_apt cmake gcc g++ make libpcl-dev
+need_apt cmake gcc g++ make libpcl-dev libgtest-dev
 say "native build (CMake)"
 cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
 cmake --build target/cpp-build -j2

@@ -1,0 +1,196 @@
+// The PCL filters against the sfcnet CLI on the same cloud, and PCL conventions (negative mode,
+// removed indices, NaN points, organised clouds, every instantiated point type).
+#include <gtest/gtest.h>
+#include <pcl/common/point_tests.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "sfcnet/pcl/sharp_feature_consolidation.h"
+#include "sfcnet/pcl/sharp_feature_detection.h"
+#include "sfcnet/sfcnet.hpp"
+
+#ifndef SFCNET_CLI
+#error "SFCNET_CLI (path of the sfcnet binary) must be defined by CMake"
+#endif
+#ifndef SFCNET_EXAMPLE
+#error "SFCNET_EXAMPLE (path of the bundled example cloud) must be defined by CMake"
+#endif
+
+namespace {
+
+/// Runs `sfcnet detect` on the example and returns its ASCII PCD output path.
+std::string cliDetect() {
+  const std::string out = ::testing::TempDir() + "sfcnet_cli.pcd";
+  const std::string cmd = std::string(SFCNET_CLI) + " detect -q --ascii " + SFCNET_EXAMPLE + " -o " + out;
+  EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  return out;
+}
+
+/// The `sharp` column of an ASCII PCD written by the CLI.
+std::vector<int> sharpColumn(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  int col = -1;
+  std::vector<int> out;
+  bool data = false;
+  while (std::getline(in, line)) {
+    std::istringstream ss(line);
+    std::string key;
+    ss >> key;
+    if (key == "FIELDS") {
+      std::string f;
+      for (int i = 0; ss >> f; ++i)
+        if (f == "sharp") col = i;
+    } else if (key == "DATA") {
+      data = true;
+    } else if (data) {
+      std::istringstream row(line);
+      std::string tok;
+      for (int i = 0; row >> tok; ++i)
+        if (i == col) out.push_back(std::stoi(tok));
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
+  const std::string out = cliDetect();
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
+  const std::vector<int> expected = sharpColumn(out);
+  ASSERT_EQ(expected.size(), cloud->size());
+
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults only, as a PCL user would
+  det.setInputCloud(cloud);
+  pcl::Indices sharp;
+  det.filter(sharp);
+  std::vector<int> got(cloud->size(), 0);
+  for (auto i : sharp) got[i] = 1;
+  EXPECT_EQ(got, expected);
+  EXPECT_GT(sharp.size(), 100u);
+  EXPECT_EQ(det.getKSearch(), 24);
+
+  // Negative mode gives the complement; removed indices are the sharp ones then.
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> neg(true);
+  neg.setInputCloud(cloud);
+  neg.setNegative(true);
+  pcl::Indices smooth;
+  neg.filter(smooth);
+  EXPECT_EQ(smooth.size() + sharp.size(), cloud->size());
+  EXPECT_EQ(neg.getRemovedIndices()->size(), sharp.size());
+}
+
+TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
+  const std::string out = cliDetect();
+  const std::string cons = ::testing::TempDir() + "sfcnet_cons.pcd";
+  const std::string cmd = std::string(SFCNET_CLI) + " detect -q --ascii " + SFCNET_EXAMPLE + " -o " + out + " --consolidated " + cons;
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>), expected(new pcl::PointCloud<pcl::PointXYZ>);
+  ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
+  ASSERT_EQ(pcl::io::loadPCDFile(cons, *expected), 0);
+  sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> f;
+  f.setInputCloud(cloud);
+  pcl::PointCloud<pcl::PointXYZ> got;
+  f.filter(got);
+  ASSERT_EQ(got.size(), expected->size());
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_FLOAT_EQ(got[i].x, (*expected)[i].x);
+    EXPECT_FLOAT_EQ(got[i].z, (*expected)[i].z);
+  }
+  // Only the sharp points when smooth ones are dropped.
+  f.setKeepSmooth(false);
+  pcl::PointCloud<pcl::PointXYZ> only;
+  f.filter(only);
+  const auto labels = sharpColumn(out);
+  std::size_t nsharp = 0;
+  for (int l : labels) nsharp += l;
+  EXPECT_EQ(only.size(), nsharp);
+}
+
+TEST(SharpFeatureDetection, OrganisedCloudWithNaNs) {
+  // A 40×40 depth image of a folded sheet (a crease along x = 0.5) with missing pixels.
+  pcl::PointCloud<pcl::PointXYZRGBNormal>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZRGBNormal>(40, 40));
+  for (int r = 0; r < 40; ++r)
+    for (int c = 0; c < 40; ++c) {
+      auto& p = (*cloud)(c, r);
+      const float x = c / 39.0f;
+      p.x = x;
+      p.y = r / 39.0f;
+      p.z = std::fabs(x - 0.5f);
+      if (r >= 10 && r < 14 && c >= 5 && c < 9) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+    }
+  cloud->is_dense = false;
+  sfcnet::SharpFeatureDetection<pcl::PointXYZRGBNormal> det;
+  det.setInputCloud(cloud);
+  pcl::Indices sharp;
+  det.filter(sharp);
+  ASSERT_FALSE(sharp.empty());
+  for (auto i : sharp) {
+    EXPECT_TRUE(pcl::isFinite((*cloud)[i]));
+    EXPECT_NEAR((*cloud)[i].x, 0.5f, 0.1f) << "sharp points lie along the crease";
+  }
+  sfcnet::SharpFeatureConsolidation<pcl::PointXYZRGBNormal> cons;
+  cons.setInputCloud(cloud);
+  pcl::PointCloud<pcl::PointXYZRGBNormal> out;
+  cons.filter(out);
+  EXPECT_EQ(out.width, 40u);
+  EXPECT_EQ(out.height, 40u);
+  EXPECT_TRUE(std::isnan(out(6, 11).x)) << "a missing pixel stays missing";
+}
+
+template <typename T>
+std::size_t sharpCountOnCube() {
+  pcl::PointCloud<T> cloud;
+  const int g = 30;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side)
+      for (int a = 0; a < g; ++a)
+        for (int b = 0; b < g; ++b) {
+          float q[3];
+          q[axis] = side ? 1.0f : -1.0f;
+          q[(axis + 1) % 3] = -1.0f + (2.0f * a + 1.0f) / g;
+          q[(axis + 2) % 3] = -1.0f + (2.0f * b + 1.0f) / g;
+          T p;
+          p.x = q[0];
+          p.y = q[1];
+          p.z = q[2];
+          cloud.push_back(p);
+        }
+  sfcnet::SharpFeatureDetection<T> det;
+  det.setInputCloud(pcl::make_shared<pcl::PointCloud<T>>(cloud));
+  pcl::Indices idx;
+  det.filter(idx);
+  return idx.size();
+}
+
+TEST(SharpFeatureDetection, EveryInstantiatedTypeAgrees) {
+  const std::size_t n = sharpCountOnCube<pcl::PointXYZ>();
+  EXPECT_GT(n, 0u);
+  EXPECT_EQ(sharpCountOnCube<pcl::PointXYZI>(), n);
+  EXPECT_EQ(sharpCountOnCube<pcl::PointXYZRGB>(), n);
+  EXPECT_EQ(sharpCountOnCube<pcl::PointNormal>(), n);
+  EXPECT_EQ(sharpCountOnCube<pcl::PointXYZRGBNormal>(), n);
+}
+
+TEST(CppApi, ExceptionsAndRaii) {
+  const float pts[6] = {0, 0, 0, 1, 0, 0};
+  const sfcnet_params p = sfcnet::defaultParams();
+  try {
+    sfcnet::Result r(p, pts, 2, 12);
+    FAIL() << "two points are too few";
+  } catch (const sfcnet::Error& e) {
+    EXPECT_EQ(e.status(), SFCNET_ERROR_DETECTION);
+    EXPECT_NE(std::string(e.what()).find("at least 3"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(sfcnet::Result(p, nullptr, 2, 12), sfcnet::Error);
+}

@@ -1,0 +1,58 @@
+/* sfcnet::SharpFeatureConsolidation: a PCL cloud with its sharp points moved onto their creases. */
+#pragma once
+
+#include <pcl/filters/filter.h>
+
+#include "sfcnet/sfcnet.h"
+
+namespace sfcnet {
+
+/// Detects sharp features and moves every sharp point by its predicted displacement onto its
+/// crease; all other fields are kept. With setKeepSmooth(false) only the (consolidated) sharp
+/// points are output. Organised input keeps its organisation when smooth points are kept
+/// (NaN points stay NaN).
+template <typename PointT>
+class SharpFeatureConsolidation : public pcl::Filter<PointT> {
+ protected:
+  using pcl::Filter<PointT>::filter_name_;
+  using pcl::Filter<PointT>::getClassName;
+  using pcl::Filter<PointT>::input_;
+  using pcl::Filter<PointT>::indices_;
+  using PointCloud = typename pcl::Filter<PointT>::PointCloud;
+
+ public:
+  using Ptr = pcl::shared_ptr<SharpFeatureConsolidation<PointT>>;
+  using ConstPtr = pcl::shared_ptr<const SharpFeatureConsolidation<PointT>>;
+
+  /// Defaults: the classic detector, k = 24, adaptive threshold, smooth points kept.
+  SharpFeatureConsolidation() : keep_smooth_(true) {
+    sfcnet_params_default(&params_);
+    filter_name_ = "SharpFeatureConsolidation";
+  }
+
+  void setKSearch(int k) { params_.k = static_cast<std::uint32_t>(k); }
+  int getKSearch() const { return static_cast<int>(params_.k); }
+  /// Fixed sharpness threshold in [0,1]; negative selects the adaptive threshold.
+  void setThreshold(float t) { params_.threshold = t; }
+  float getThreshold() const { return params_.threshold; }
+  void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
+  sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
+  /// Whether smooth points are part of the output.
+  void setKeepSmooth(bool keep) { keep_smooth_ = keep; }
+  bool getKeepSmooth() const { return keep_smooth_; }
+  const sfcnet_params& getParams() const { return params_; }
+  void setParams(const sfcnet_params& p) { params_ = p; }
+
+ protected:
+  void applyFilter(PointCloud& output) override;
+
+ private:
+  sfcnet_params params_;
+  bool keep_smooth_;
+};
+
+}  // namespace sfcnet
+
+#ifdef PCL_NO_PRECOMPILE
+#include "sfcnet/pcl/impl/sharp_feature_consolidation.hpp"
+#endif

@@ -1,0 +1,71 @@
+/* sfcnet::SharpFeatureDetection: the indices of the sharp points of a PCL cloud. */
+#pragma once
+
+#include <pcl/filters/filter_indices.h>
+
+#include "sfcnet/sfcnet.h"
+
+namespace sfcnet {
+
+/// Detects sharp features (creases and corners) and returns the indices of the sharp points;
+/// with setNegative(true), those of the smooth ones. Points with a NaN coordinate are never
+/// sharp (and never returned), as PCL users expect of organised clouds. Removed indices are
+/// supported (the complement of the output among the input indices).
+///
+/// \code
+/// sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;
+/// det.setInputCloud(cloud);
+/// pcl::Indices sharp;
+/// det.filter(sharp);
+/// \endcode
+template <typename PointT>
+class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
+ protected:
+  using pcl::FilterIndices<PointT>::filter_name_;
+  using pcl::FilterIndices<PointT>::getClassName;
+  using pcl::FilterIndices<PointT>::input_;
+  using pcl::FilterIndices<PointT>::indices_;
+  using pcl::FilterIndices<PointT>::negative_;
+  using pcl::FilterIndices<PointT>::extract_removed_indices_;
+  using pcl::FilterIndices<PointT>::removed_indices_;
+
+ public:
+  using Ptr = pcl::shared_ptr<SharpFeatureDetection<PointT>>;
+  using ConstPtr = pcl::shared_ptr<const SharpFeatureDetection<PointT>>;
+
+  /// Defaults: the classic detector, k = 24, adaptive threshold.
+  explicit SharpFeatureDetection(bool extract_removed_indices = false)
+      : pcl::FilterIndices<PointT>(extract_removed_indices), params_(defaults()) {
+    filter_name_ = "SharpFeatureDetection";
+  }
+
+  /// Neighbours per point (≥ 3).
+  void setKSearch(int k) { params_.k = static_cast<std::uint32_t>(k); }
+  int getKSearch() const { return static_cast<int>(params_.k); }
+  /// Fixed sharpness threshold in [0,1]; a negative value selects the adaptive threshold.
+  void setThreshold(float t) { params_.threshold = t; }
+  float getThreshold() const { return params_.threshold; }
+  /// Detection method (SFCNET_METHOD_CLASSIC).
+  void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
+  sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
+  /// All parameters at once.
+  const sfcnet_params& getParams() const { return params_; }
+  void setParams(const sfcnet_params& p) { params_ = p; }
+
+ protected:
+  void applyFilter(pcl::Indices& indices) override;
+
+ private:
+  static sfcnet_params defaults() {
+    sfcnet_params p;
+    sfcnet_params_default(&p);
+    return p;
+  }
+  sfcnet_params params_;
+};
+
+}  // namespace sfcnet
+
+#ifdef PCL_NO_PRECOMPILE
+#include "sfcnet/pcl/impl/sharp_feature_detection.hpp"
+#endif
