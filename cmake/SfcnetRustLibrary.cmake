@@ -1,14 +1,15 @@
 # Builds the sfcnet Rust static library (and the CLI, used by the tests) with cargo and exposes
-# the library as the target sfcnet::sfcnet
-# (C ABI: include/sfcnet/sfcnet.h). Cargo runs on every build and is a no-op when nothing
-# changed; after `cargo fetch` it needs no network.
+# the library as the target sfcnet::sfcnet (C ABI: include/sfcnet/sfcnet.h). Cargo runs on every
+# build and is a no-op when nothing changed; after `cargo fetch` it needs no network.
 #
 # Input: SFCNET_ROOT, the crate's root directory.
 include_guard(GLOBAL)
+include(GNUInstallDirs)
 find_package(Threads REQUIRED)
 find_program(SFCNET_CARGO cargo REQUIRED)
 
-set(SFCNET_STATIC_LIB "${SFCNET_ROOT}/target/release/${CMAKE_STATIC_LIBRARY_PREFIX}sfcnet${CMAKE_STATIC_LIBRARY_SUFFIX}")
+set(SFCNET_STATIC_NAME "${CMAKE_STATIC_LIBRARY_PREFIX}sfcnet${CMAKE_STATIC_LIBRARY_SUFFIX}")
+set(SFCNET_STATIC_LIB "${SFCNET_ROOT}/target/release/${SFCNET_STATIC_NAME}")
 add_custom_target(sfcnet_cargo_build ALL
   COMMAND "${SFCNET_CARGO}" build --release --lib --bins --locked
   WORKING_DIRECTORY "${SFCNET_ROOT}"
@@ -17,8 +18,14 @@ add_custom_target(sfcnet_cargo_build ALL
   USES_TERMINAL)
 
 add_library(sfcnet_c INTERFACE)
-target_include_directories(sfcnet_c INTERFACE "${SFCNET_ROOT}/include")
+set_target_properties(sfcnet_c PROPERTIES EXPORT_NAME sfcnet)
+target_include_directories(sfcnet_c INTERFACE
+  $<BUILD_INTERFACE:${SFCNET_ROOT}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The Rust standard library needs pthread, dl and libm from the C side.
-target_link_libraries(sfcnet_c INTERFACE "${SFCNET_STATIC_LIB}" Threads::Threads ${CMAKE_DL_LIBS} m)
+target_link_libraries(sfcnet_c INTERFACE
+  $<BUILD_INTERFACE:${SFCNET_STATIC_LIB}>
+  $<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/${SFCNET_STATIC_NAME}>
+  Threads::Threads ${CMAKE_DL_LIBS} m)
 add_dependencies(sfcnet_c sfcnet_cargo_build)
 add_library(sfcnet::sfcnet ALIAS sfcnet_c)

@@ -1,6 +1,7 @@
-# Native tests of sfcnet: the C ABI (ctest) and PCL-based cross-check tools.
+# sfcnet's native layer: the C library (cargo-built), the PCL filters, their tests, and the
+# installable CMake package (find_package(sfcnet) gives sfcnet::sfcnet and sfcnet::pcl).
 cmake_minimum_required(VERSION 3.19)
-project(sfcnet_native LANGUAGES C CXX)
+project(sfcnet VERSION 0.1.0 LANGUAGES C CXX)
 
 get_filename_component(SFCNET_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
 include("${SFCNET_ROOT}/cmake/SfcnetRustLibrary.cmake")
@@ -25,7 +26,9 @@ if(SFCNET_WITH_PCL)
   # The PCL filters, instantiated for the common point types.
   add_library(sfcnet_pcl STATIC src/sfcnet_pcl.cpp)
   set_target_properties(sfcnet_pcl PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
-  target_include_directories(sfcnet_pcl PUBLIC "${SFCNET_ROOT}/include" ${PCL_INCLUDE_DIRS})
+  set_target_properties(sfcnet_pcl PROPERTIES EXPORT_NAME pcl)
+  target_include_directories(sfcnet_pcl PUBLIC $<BUILD_INTERFACE:${SFCNET_ROOT}/include>
+                                               $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}> ${PCL_INCLUDE_DIRS})
   target_compile_definitions(sfcnet_pcl PUBLIC ${PCL_DEFINITIONS})
   target_link_libraries(sfcnet_pcl PUBLIC sfcnet::sfcnet ${PCL_LIBRARIES})
 
@@ -37,3 +40,20 @@ if(SFCNET_WITH_PCL)
   target_link_libraries(test_pcl_filters PRIVATE sfcnet_pcl GTest::gtest GTest::gtest_main)
   add_test(NAME pcl_filters COMMAND test_pcl_filters)
 endif()
+
+# Installation: headers, the static libraries, and the package files.
+include(CMakePackageConfigHelpers)
+install(DIRECTORY "${SFCNET_ROOT}/include/sfcnet" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES "${SFCNET_STATIC_LIB}" DESTINATION ${CMAKE_INSTALL_LIBDIR})
+set(SFCNET_EXPORTED sfcnet_c)
+if(SFCNET_WITH_PCL)
+  list(APPEND SFCNET_EXPORTED sfcnet_pcl)
+endif()
+install(TARGETS ${SFCNET_EXPORTED} EXPORT sfcnetTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(EXPORT sfcnetTargets NAMESPACE sfcnet:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sfcnet)
+set(SFCNET_PACKAGE_WITH_PCL ${SFCNET_WITH_PCL})
+configure_package_config_file("${SFCNET_ROOT}/cmake/sfcnetConfig.cmake.in" "${CMAKE_CURRENT_BINARY_DIR}/sfcnetConfig.cmake"
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sfcnet)
+write_basic_package_version_file("${CMAKE_CURRENT_BINARY_DIR}/sfcnetConfigVersion.cmake" COMPATIBILITY SameMinorVersion)
+install(FILES "${CMAKE_CURRENT_BINARY_DIR}/sfcnetConfig.cmake" "${CMAKE_CURRENT_BINARY_DIR}/sfcnetConfigVersion.cmake"
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/sfcnet)

@@ -57,4 +57,21 @@ cargo test --locked --release --doc
 say "C/C++ tests (ctest)"
 ctest --test-dir target/cpp-build --output-on-failure
 
+# An out-of-tree project finds the installed package and gets the CLI's answer.
+say "install and out-of-tree consumer (find_package(sfcnet))"
+rm -rf target/sfcnet-install target/consumer-build
+cmake --install target/cpp-build --prefix "$PWD/target/sfcnet-install"
+cmake -S cpp/examples -B target/consumer-build -DCMAKE_PREFIX_PATH="$PWD/target/sfcnet-install" -DCMAKE_BUILD_TYPE=Release
+cmake --build target/consumer-build -j2
+target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
+cli=$(awk '{print $2}' target/cli.txt)
+pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd | awk '{print $1}')
+awk 'f {print $1, $2, $3} /^DATA/ {f=1}' target/part.pcd > target/part.xyz
+c=$(target/consumer-build/detect_c target/part.xyz | awk '{print $1}')
+echo "sharp points: CLI $cli, PCL filter $pcl, C example $c"
+if [ "$cli" != "$pcl" ] || [ "$cli" != "$c" ]; then
+  echo "the installed package disagrees with the CLI"
+  exit 1
+fi
+
 say "all tests passed"

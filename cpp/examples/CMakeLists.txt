@@ -1,0 +1,15 @@
+# Out-of-tree consumers of an installed sfcnet: configure with
+#   cmake -S cpp/examples -B build -DCMAKE_PREFIX_PATH=/where/sfcnet/is/installed
+cmake_minimum_required(VERSION 3.19)
+project(sfcnet_examples LANGUAGES C CXX)
+
+find_package(sfcnet 0.1 REQUIRED)
+
+add_executable(detect_c detect.c)
+target_link_libraries(detect_c PRIVATE sfcnet::sfcnet)
+
+if(TARGET sfcnet::pcl)
+  add_executable(pcl_filter pcl_filter.cpp)
+  set_target_properties(pcl_filter PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+  target_link_libraries(pcl_filter PRIVATE sfcnet::pcl)
+endif()
