@@ -16,7 +16,7 @@ add_test(NAME c_abi COMMAND test_c_abi)
 # PCL's own RANSAC, an independent implementation that tests/pcl_crosscheck.rs compares with.
 option(SFCNET_WITH_PCL "Build the PCL cross-check tools" ON)
 if(SFCNET_WITH_PCL)
-  find_package(PCL 1.13 REQUIRED COMPONENTS common io sample_consensus segmentation)
+  find_package(PCL 1.13 REQUIRED COMPONENTS common io sample_consensus segmentation search surface)
   add_executable(ransac_pcl tests/ransac_pcl.cpp)
   set_target_properties(ransac_pcl PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
   target_include_directories(ransac_pcl PRIVATE ${PCL_INCLUDE_DIRS})

@@ -17,7 +17,7 @@ use std::cell::RefCell;
 use std::ffi::{CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::detect::{ClassicDetector, ClassicParams, Threshold, detect_cloud};
+use crate::detect::{ClassicDetector, ClassicParams, Features, Threshold, detect_cloud};
 
 /// Status codes of every C function.
 #[repr(C)]
@@ -178,6 +178,103 @@ unsafe fn read_points(xyz: *const f32, n: usize, stride_bytes: usize) -> Vec<[f3
         .collect()
 }
 
+/// Validated input of a detection call: every point as given, the finite ones, and parameters.
+struct Input {
+    all: Vec<[f32; 3]>,
+    finite: Vec<usize>,
+    params: sfcnet_params,
+}
+
+/// Checks the arguments shared by every detection entry point and reads the points.
+///
+/// # Safety
+/// As for [`sfcnet_detect`].
+unsafe fn read_input(
+    params: *const sfcnet_params,
+    xyz: *const f32,
+    n: usize,
+    stride_bytes: usize,
+) -> Result<Input, Failure> {
+    use sfcnet_status::*;
+    if xyz.is_null() {
+        return fail(SFCNET_ERROR_NULL_POINTER, "xyz is NULL");
+    }
+    if n == 0 {
+        return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n is 0: the cloud is empty");
+    }
+    if stride_bytes < 12 || !stride_bytes.is_multiple_of(4) {
+        return fail(
+            SFCNET_ERROR_INVALID_ARGUMENT,
+            format!("stride_bytes {stride_bytes} must be ≥ 12 and a multiple of 4"),
+        );
+    }
+    if n.checked_mul(stride_bytes).is_none() {
+        return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n × stride_bytes overflows");
+    }
+    let p = if params.is_null() {
+        let mut d = std::mem::MaybeUninit::uninit();
+        // SAFETY: a valid out-pointer to local storage, initialised by the call.
+        unsafe {
+            sfcnet_params_default(d.as_mut_ptr());
+            d.assume_init()
+        }
+    } else {
+        // SAFETY: checked non-NULL; the caller guarantees validity.
+        unsafe { params.read() }
+    };
+    // SAFETY: the caller guarantees the byte range.
+    let all = unsafe { read_points(xyz, n, stride_bytes) };
+    let is_finite = |i: &usize| all[*i].iter().all(|c| c.is_finite());
+    if p.skip_non_finite == 0
+        && let Some(first) = (0..n).find(|i| !is_finite(i))
+    {
+        return fail(SFCNET_ERROR_NON_FINITE, format!("point {first} has a NaN or infinite coordinate"));
+    }
+    let finite: Vec<usize> = (0..n).filter(is_finite).collect();
+    if finite.is_empty() {
+        return fail(SFCNET_ERROR_INVALID_ARGUMENT, "no point has finite coordinates");
+    }
+    Ok(Input { all, finite, params: p })
+}
+
+impl Input {
+    /// The finite points.
+    fn points(&self) -> Vec<[f32; 3]> {
+        self.finite.iter().map(|&i| self.all[i]).collect()
+    }
+
+    /// Runs the chosen detector on the finite points.
+    fn detect(&self) -> Result<Features, Failure> {
+        use sfcnet_status::*;
+        let p = &self.params;
+        let threshold = if p.threshold < 0.0 {
+            Threshold::Adaptive { floor: p.adaptive_floor, spread: p.adaptive_spread }
+        } else {
+            Threshold::Fixed(p.threshold)
+        };
+        let detector = match p.method {
+            m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => {
+                ClassicDetector::new(ClassicParams { k: p.k as usize, threshold })
+            }
+            m => return fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("unknown method {m} (known: 0 = classic)")),
+        };
+        detect_cloud(&self.points(), &detector).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
+    }
+}
+
+/// Writes NULL to a required out-pointer, or fails when it is NULL itself.
+///
+/// # Safety
+/// `out` is NULL or writable.
+unsafe fn clear_out<T>(out: *mut *mut T) -> Result<(), Failure> {
+    if out.is_null() {
+        return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "out is NULL");
+    }
+    // SAFETY: checked non-NULL; the caller guarantees it is writable.
+    unsafe { out.write(std::ptr::null_mut()) };
+    Ok(())
+}
+
 /// Detects sharp features in `n` points and returns a new result in `*out`.
 ///
 /// Arguments: `params` (NULL for the defaults), `xyz` the first point's x, `n` the number of
@@ -195,72 +292,20 @@ pub unsafe extern "C" fn sfcnet_detect(
     stride_bytes: usize,
     out: *mut *mut sfcnet_result,
 ) -> sfcnet_status {
-    use sfcnet_status::*;
     guard(|| {
-        if out.is_null() {
-            return fail(SFCNET_ERROR_NULL_POINTER, "out is NULL");
-        }
-        // SAFETY: checked non-NULL.
-        unsafe { out.write(std::ptr::null_mut()) };
-        if xyz.is_null() {
-            return fail(SFCNET_ERROR_NULL_POINTER, "xyz is NULL");
-        }
-        if n == 0 {
-            return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n is 0: the cloud is empty");
-        }
-        if stride_bytes < 12 || !stride_bytes.is_multiple_of(4) {
-            return fail(
-                SFCNET_ERROR_INVALID_ARGUMENT,
-                format!("stride_bytes {stride_bytes} must be ≥ 12 and a multiple of 4"),
-            );
-        }
-        if n.checked_mul(stride_bytes).is_none() {
-            return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n × stride_bytes overflows");
-        }
-        let p = if params.is_null() {
-            let mut d = std::mem::MaybeUninit::uninit();
-            // SAFETY: a valid out-pointer to local storage, initialised by the call.
-            unsafe {
-                sfcnet_params_default(d.as_mut_ptr());
-                d.assume_init()
-            }
-        } else {
-            // SAFETY: checked non-NULL; the caller guarantees validity.
-            unsafe { params.read() }
-        };
-        // SAFETY: the caller guarantees the byte range.
-        let all = unsafe { read_points(xyz, n, stride_bytes) };
-        let is_finite = |i: &usize| all[*i].iter().all(|c| c.is_finite());
-        if p.skip_non_finite == 0
-            && let Some(first) = (0..n).find(|i| !is_finite(i))
-        {
-            return fail(SFCNET_ERROR_NON_FINITE, format!("point {first} has a NaN or infinite coordinate"));
-        }
-        let finite: Vec<usize> = (0..n).filter(is_finite).collect();
-        if finite.is_empty() {
-            return fail(SFCNET_ERROR_INVALID_ARGUMENT, "no point has finite coordinates");
-        }
-        let threshold = if p.threshold < 0.0 {
-            Threshold::Adaptive { floor: p.adaptive_floor, spread: p.adaptive_spread }
-        } else {
-            Threshold::Fixed(p.threshold)
-        };
-        let detector = match p.method {
-            m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => {
-                ClassicDetector::new(ClassicParams { k: p.k as usize, threshold })
-            }
-            m => return fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("unknown method {m} (known: 0 = classic)")),
-        };
-        let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
-        let f = detect_cloud(&pts, &detector).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))?;
+        // SAFETY: per this function's contract.
+        unsafe { clear_out(out)? };
+        // SAFETY: per this function's contract.
+        let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
+        let f = input.detect()?;
         let mut r = sfcnet_result {
             labels: vec![0; n],
             scores: vec![0.0; n],
             displacements: vec![[0.0; 3]; n],
-            consolidated: all,
+            consolidated: input.all.clone(),
             sharp_count: f.detection.sharp_count(),
         };
-        for (j, &i) in finite.iter().enumerate() {
+        for (j, &i) in input.finite.iter().enumerate() {
             r.labels[i] = f.detection.sharp[j] as u8;
             r.scores[i] = f.detection.score[j];
             r.displacements[i] = f.detection.displacement[j];
@@ -270,6 +315,282 @@ pub unsafe extern "C" fn sfcnet_detect(
         unsafe { out.write(Box::into_raw(Box::new(r))) };
         Ok(())
     })
+}
+
+/// Kinds of extracted primitives.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum sfcnet_primitive_kind {
+    /// A segment from `start` to `end`.
+    SFCNET_PRIMITIVE_SEGMENT = 0,
+    /// A circle or arc: `center`, `normal`, `x_axis`, `radius`, angles from `x_axis` towards
+    /// `normal × x_axis`.
+    SFCNET_PRIMITIVE_CIRCLE = 1,
+}
+
+/// One extracted primitive, in the input's coordinates (fields of the other kind are zero).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct sfcnet_primitive {
+    /// A `sfcnet_primitive_kind` value.
+    pub kind: u32,
+    /// Segment start.
+    pub start: [f64; 3],
+    /// Segment end.
+    pub end: [f64; 3],
+    /// Circle centre.
+    pub center: [f64; 3],
+    /// Circle plane normal (unit).
+    pub normal: [f64; 3],
+    /// Direction of angle 0 (unit).
+    pub x_axis: [f64; 3],
+    /// Circle radius.
+    pub radius: f64,
+    /// First angle (radians).
+    pub start_angle: f64,
+    /// Last angle (radians).
+    pub end_angle: f64,
+    /// 1 for a full circle.
+    pub closed: i32,
+    /// Number of inlier points.
+    pub inliers: usize,
+    /// RMS distance of the inliers.
+    pub rms: f64,
+}
+
+/// Extracted primitives, owned by the caller (free with `sfcnet_primitives_free`).
+pub struct sfcnet_primitives {
+    items: Vec<sfcnet_primitive>,
+    assignment: Vec<i64>,
+}
+
+/// Detects, consolidates and extracts line segments and circles/arcs (RANSAC, default
+/// settings) from `n` points; `*out` receives the primitives. Arguments as [`sfcnet_detect`].
+///
+/// # Safety
+/// As for [`sfcnet_detect`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_extract(
+    params: *const sfcnet_params,
+    xyz: *const f32,
+    n: usize,
+    stride_bytes: usize,
+    out: *mut *mut sfcnet_primitives,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: per this function's contract.
+        unsafe { clear_out(out)? };
+        // SAFETY: per this function's contract.
+        let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
+        let f = input.detect()?;
+        let norm = f.normalization;
+        let sharp_idx: Vec<usize> = (0..input.finite.len()).filter(|&j| f.detection.sharp[j]).collect();
+        let local: Vec<[f32; 3]> = sharp_idx.iter().map(|&j| norm.apply(f.consolidated[j])).collect();
+        let ex = crate::extract::extract(&local, 1.0, &crate::extract::ExtractParams::default());
+        let mut assignment = vec![-1i64; n];
+        for (s, &j) in sharp_idx.iter().enumerate() {
+            if let Some(id) = ex.assignment[s] {
+                assignment[input.finite[j]] = id as i64;
+            }
+        }
+        let items = ex
+            .primitives
+            .iter()
+            .map(|e| {
+                let mut q =
+                    sfcnet_primitive { inliers: e.inliers.len(), rms: e.rms * norm.scale, ..Default::default() };
+                match e.primitive.denormalized(&norm) {
+                    crate::extract::Primitive::Segment { start, end } => {
+                        q.kind = sfcnet_primitive_kind::SFCNET_PRIMITIVE_SEGMENT as u32;
+                        (q.start, q.end) = (start, end);
+                    }
+                    crate::extract::Primitive::Circle {
+                        center,
+                        normal,
+                        x_axis,
+                        radius,
+                        start_angle,
+                        end_angle,
+                        closed,
+                    } => {
+                        q.kind = sfcnet_primitive_kind::SFCNET_PRIMITIVE_CIRCLE as u32;
+                        (q.center, q.normal, q.x_axis, q.radius) = (center, normal, x_axis, radius);
+                        (q.start_angle, q.end_angle, q.closed) = (start_angle, end_angle, closed as i32);
+                    }
+                }
+                q
+            })
+            .collect();
+        // SAFETY: checked non-NULL; ownership passes to the caller.
+        unsafe { out.write(Box::into_raw(Box::new(sfcnet_primitives { items, assignment }))) };
+        Ok(())
+    })
+}
+
+/// Number of primitives (0 for NULL).
+///
+/// # Safety
+/// `p` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_primitives_count(p: *const sfcnet_primitives) -> usize {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { p.as_ref() }.map_or(0, |p| p.items.len())
+}
+
+/// Copies primitive `i` into `*out`.
+///
+/// # Safety
+/// `p` is NULL or live; `out` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_primitives_get(
+    p: *const sfcnet_primitives,
+    i: usize,
+    out: *mut sfcnet_primitive,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: NULL or live, per the contract.
+        let Some(p) = (unsafe { p.as_ref() }) else {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "primitives is NULL");
+        };
+        if out.is_null() {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "out is NULL");
+        }
+        let Some(item) = p.items.get(i) else {
+            return fail(sfcnet_status::SFCNET_ERROR_INVALID_ARGUMENT, format!("index {i} ≥ count {}", p.items.len()));
+        };
+        // SAFETY: checked non-NULL; the caller guarantees it is writable.
+        unsafe { out.write(*item) };
+        Ok(())
+    })
+}
+
+/// Borrows the per-point primitive index (−1 for none), one per input point.
+///
+/// # Safety
+/// `p` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_primitives_assignment(p: *const sfcnet_primitives) -> *const i64 {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { p.as_ref() }.map_or(std::ptr::null(), |p| p.assignment.as_ptr())
+}
+
+/// Frees primitives; NULL is ignored.
+///
+/// # Safety
+/// `p` is NULL or a pointer from `sfcnet_extract` that was not freed yet.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_primitives_free(p: *mut sfcnet_primitives) {
+    if !p.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: the caller passes a live pointer from Box::into_raw.
+            drop(unsafe { Box::from_raw(p) })
+        }));
+    }
+}
+
+/// A cloud with oriented normals, owned by the caller (free with `sfcnet_cloud_free`).
+pub struct sfcnet_cloud {
+    positions: Vec<[f32; 3]>,
+    normals: Vec<[f32; 3]>,
+    sharp: Vec<u8>,
+}
+
+/// The reconstruction hand-off: sharp points replaced by their consolidated positions (NaN
+/// points dropped), farthest-point subsampled to `n_points` (0: all), normals estimated by PCA
+/// and oriented consistently over the whole cloud. Arguments as [`sfcnet_detect`].
+///
+/// # Safety
+/// As for [`sfcnet_detect`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_handoff(
+    params: *const sfcnet_params,
+    xyz: *const f32,
+    n: usize,
+    stride_bytes: usize,
+    n_points: usize,
+    out: *mut *mut sfcnet_cloud,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: per this function's contract.
+        unsafe { clear_out(out)? };
+        // SAFETY: per this function's contract.
+        let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
+        let f = input.detect()?;
+        let cloud = crate::PointCloud::try_new(input.points())
+            .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))?;
+        let h = crate::handoff::handoff_cloud(
+            &cloud,
+            &f,
+            crate::handoff::SharpPoints::Replace,
+            (n_points > 0).then_some(n_points),
+            12,
+            0,
+        )
+        .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))?;
+        let sharp = h.attribute("sharp").map(|a| a.to_f64().iter().map(|&v| v as u8).collect()).unwrap_or_default();
+        let c = sfcnet_cloud {
+            positions: h.positions().to_vec(),
+            normals: h.normals().map(<[_]>::to_vec).unwrap_or_default(),
+            sharp,
+        };
+        // SAFETY: checked non-NULL; ownership passes to the caller.
+        unsafe { out.write(Box::into_raw(Box::new(c))) };
+        Ok(())
+    })
+}
+
+/// Number of points of a hand-off cloud (0 for NULL).
+///
+/// # Safety
+/// `c` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_cloud_size(c: *const sfcnet_cloud) -> usize {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { c.as_ref() }.map_or(0, |c| c.positions.len())
+}
+
+/// Borrows the positions, 3 floats per point.
+///
+/// # Safety
+/// `c` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_cloud_positions(c: *const sfcnet_cloud) -> *const f32 {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.positions.as_ptr().cast())
+}
+
+/// Borrows the unit normals, 3 floats per point.
+///
+/// # Safety
+/// `c` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_cloud_normals(c: *const sfcnet_cloud) -> *const f32 {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.normals.as_ptr().cast())
+}
+
+/// Borrows the sharp flags (1 sharp, 0 smooth), one per point.
+///
+/// # Safety
+/// `c` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_cloud_sharp(c: *const sfcnet_cloud) -> *const u8 {
+    // SAFETY: NULL or live, per the contract.
+    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.sharp.as_ptr())
+}
+
+/// Frees a hand-off cloud; NULL is ignored.
+///
+/// # Safety
+/// `c` is NULL or a pointer from `sfcnet_handoff` that was not freed yet.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_cloud_free(c: *mut sfcnet_cloud) {
+    if !c.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            // SAFETY: the caller passes a live pointer from Box::into_raw.
+            drop(unsafe { Box::from_raw(c) })
+        }));
+    }
 }
 
 /// Frees a result; NULL is ignored. The result and every pointer borrowed from it are invalid

@@ -122,6 +122,47 @@ int main(void) {
   CHECK(sfcnet_result_size(NULL) == 0 && sfcnet_result_labels(NULL) == NULL);
   sfcnet_result_free(NULL);
 
+  /* Extraction: the 12 cube edges as segments (the grid spacing leaves corners out). */
+  sfcnet_primitives *prims = NULL;
+  CHECK(sfcnet_extract(NULL, xyz, N, 12, &prims) == SFCNET_OK);
+  size_t segments = 0;
+  for (size_t i = 0; i < sfcnet_primitives_count(prims); i++) {
+    sfcnet_primitive q;
+    CHECK(sfcnet_primitives_get(prims, i, &q) == SFCNET_OK);
+    if (q.kind == SFCNET_PRIMITIVE_SEGMENT) {
+      segments++;
+      /* An edge of the cube: two of its coordinates are ±1 (up to the grid offset). */
+      int on = 0;
+      for (int k = 0; k < 3; k++) on += fabs(fabs(q.start[k]) - 1.0) < 0.1 && fabs(fabs(q.end[k]) - 1.0) < 0.1;
+      CHECK(on >= 2);
+    }
+  }
+  CHECK(segments >= 12);
+  CHECK(sfcnet_primitives_assignment(prims) != NULL);
+  sfcnet_primitive dummy;
+  CHECK(sfcnet_primitives_get(prims, 100000, &dummy) == SFCNET_ERROR_INVALID_ARGUMENT);
+  CHECK(sfcnet_primitives_get(NULL, 0, &dummy) == SFCNET_ERROR_NULL_POINTER);
+  sfcnet_primitives_free(prims);
+  CHECK(sfcnet_extract(NULL, xyz, N, 12, NULL) == SFCNET_ERROR_NULL_POINTER);
+
+  /* Hand-off: subsampled, unit normals pointing out of the cube (the NaN point is dropped). */
+  sfcnet_cloud *cloud = NULL;
+  CHECK(sfcnet_handoff(NULL, xyz, N, 12, 2000, &cloud) == SFCNET_OK);
+  CHECK(sfcnet_cloud_size(cloud) == 2000);
+  const float *pos = sfcnet_cloud_positions(cloud), *nrm = sfcnet_cloud_normals(cloud);
+  size_t outward = 0;
+  for (size_t i = 0; i < 2000; i++) {
+    float d = pos[3 * i] * nrm[3 * i] + pos[3 * i + 1] * nrm[3 * i + 1] + pos[3 * i + 2] * nrm[3 * i + 2];
+    float l = sqrtf(nrm[3 * i] * nrm[3 * i] + nrm[3 * i + 1] * nrm[3 * i + 1] + nrm[3 * i + 2] * nrm[3 * i + 2]);
+    outward += d > 0.0f;
+    CHECK(fabsf(l - 1.0f) < 1e-4f);
+  }
+  CHECK(outward == 2000);
+  CHECK(sfcnet_cloud_sharp(cloud) != NULL);
+  sfcnet_cloud_free(cloud);
+  sfcnet_cloud_free(NULL);
+  CHECK(sfcnet_handoff(NULL, xyz, 0, 12, 0, &cloud) == SFCNET_ERROR_INVALID_ARGUMENT && cloud == NULL);
+
   /* A success clears the message. */
   CHECK(sfcnet_params_default(&params) == SFCNET_OK && sfcnet_last_error()[0] == '\0');
 

@@ -13,6 +13,8 @@
 #include <string>
 #include <vector>
 
+#include "sfcnet/pcl/primitives.h"
+#include "sfcnet/pcl/reconstruction.h"
 #include "sfcnet/pcl/sharp_feature_consolidation.h"
 #include "sfcnet/pcl/sharp_feature_detection.h"
 #include "sfcnet/sfcnet.hpp"
@@ -193,4 +195,47 @@ TEST(CppApi, ExceptionsAndRaii) {
     EXPECT_NE(std::string(e.what()).find("at least 3"), std::string::npos) << e.what();
   }
   EXPECT_THROW(sfcnet::Result(p, nullptr, 2, 12), sfcnet::Error);
+}
+
+TEST(Primitives, CubeEdgesAreSegments) {
+  pcl::PointCloud<pcl::PointXYZI> cloud;
+  const int g = 40;
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side)
+      for (int a = 0; a < g; ++a)
+        for (int b = 0; b < g; ++b) {
+          float q[3];
+          q[axis] = side ? 1.0f : -1.0f;
+          q[(axis + 1) % 3] = -1.0f + (2.0f * a + 1.0f) / g;
+          q[(axis + 2) % 3] = -1.0f + (2.0f * b + 1.0f) / g;
+          pcl::PointXYZI p;
+          p.x = q[0];
+          p.y = q[1];
+          p.z = q[2];
+          cloud.push_back(p);
+        }
+  std::vector<std::int64_t> assignment;
+  const auto prims = sfcnet::extractPrimitives(cloud, sfcnet::defaultParams(), &assignment);
+  std::size_t segments = 0;
+  for (const auto& p : prims) segments += p.kind == SFCNET_PRIMITIVE_SEGMENT;
+  EXPECT_GE(segments, 12u);
+  EXPECT_EQ(assignment.size(), cloud.size());
+}
+
+TEST(Reconstruction, PoissonMeshOfTheExample) {
+  const std::string out = cliDetect();
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  ASSERT_EQ(pcl::io::loadPCDFile(out, cloud), 0);
+  const auto oriented = sfcnet::handoffCloud(cloud, 3000);
+  ASSERT_EQ(oriented.size(), 3000u);
+  const pcl::PolygonMesh mesh = sfcnet::reconstructPoisson(cloud, 7, 3000);
+  EXPECT_GT(mesh.polygons.size(), 1000u);
+  pcl::PointCloud<pcl::PointXYZ> verts;
+  pcl::fromPCLPointCloud2(mesh.cloud, verts);
+  float lo = 1e9f, hi = -1e9f;
+  for (const auto& v : verts) {
+    lo = std::min(lo, v.x);
+    hi = std::max(hi, v.x);
+  }
+  EXPECT_NEAR(hi - lo, 80.0f, 8.0f) << "the mesh spans the 80 mm part";
 }

@@ -49,6 +49,31 @@ typedef enum sfcnet_method {
 } sfcnet_method;
 
 /*
+ Kinds of extracted primitives.
+ */
+typedef enum sfcnet_primitive_kind {
+  /*
+   A segment from `start` to `end`.
+   */
+  SFCNET_PRIMITIVE_SEGMENT = 0,
+  /*
+   A circle or arc: `center`, `normal`, `x_axis`, `radius`, angles from `x_axis` towards
+   `normal × x_axis`.
+   */
+  SFCNET_PRIMITIVE_CIRCLE = 1,
+} sfcnet_primitive_kind;
+
+/*
+ A cloud with oriented normals, owned by the caller (free with `sfcnet_cloud_free`).
+ */
+typedef struct sfcnet_cloud sfcnet_cloud;
+
+/*
+ Extracted primitives, owned by the caller (free with `sfcnet_primitives_free`).
+ */
+typedef struct sfcnet_primitives sfcnet_primitives;
+
+/*
  The result of one detection, owned by the caller (free with `sfcnet_result_free`).
  */
 typedef struct sfcnet_result sfcnet_result;
@@ -84,6 +109,60 @@ typedef struct sfcnet_params {
    */
   int32_t skip_non_finite;
 } sfcnet_params;
+
+/*
+ One extracted primitive, in the input's coordinates (fields of the other kind are zero).
+ */
+typedef struct sfcnet_primitive {
+  /*
+   A `sfcnet_primitive_kind` value.
+   */
+  uint32_t kind;
+  /*
+   Segment start.
+   */
+  double start[3];
+  /*
+   Segment end.
+   */
+  double end[3];
+  /*
+   Circle centre.
+   */
+  double center[3];
+  /*
+   Circle plane normal (unit).
+   */
+  double normal[3];
+  /*
+   Direction of angle 0 (unit).
+   */
+  double x_axis[3];
+  /*
+   Circle radius.
+   */
+  double radius;
+  /*
+   First angle (radians).
+   */
+  double start_angle;
+  /*
+   Last angle (radians).
+   */
+  double end_angle;
+  /*
+   1 for a full circle.
+   */
+  int32_t closed;
+  /*
+   Number of inlier points.
+   */
+  size_t inliers;
+  /*
+   RMS distance of the inliers.
+   */
+  double rms;
+} sfcnet_primitive;
 
 #ifdef __cplusplus
 extern "C" {
@@ -129,6 +208,108 @@ enum sfcnet_status sfcnet_detect(const struct sfcnet_params *params,
                                  size_t n,
                                  size_t stride_bytes,
                                  struct sfcnet_result **out);
+
+/*
+ Detects, consolidates and extracts line segments and circles/arcs (RANSAC, default
+ settings) from `n` points; `*out` receives the primitives. Arguments as [`sfcnet_detect`].
+
+ # Safety
+ As for [`sfcnet_detect`].
+ */
+enum sfcnet_status sfcnet_extract(const struct sfcnet_params *params,
+                                  const float *xyz,
+                                  size_t n,
+                                  size_t stride_bytes,
+                                  struct sfcnet_primitives **out);
+
+/*
+ Number of primitives (0 for NULL).
+
+ # Safety
+ `p` is NULL or live.
+ */
+size_t sfcnet_primitives_count(const struct sfcnet_primitives *p);
+
+/*
+ Copies primitive `i` into `*out`.
+
+ # Safety
+ `p` is NULL or live; `out` is NULL or writable.
+ */
+enum sfcnet_status sfcnet_primitives_get(const struct sfcnet_primitives *p,
+                                         size_t i,
+                                         struct sfcnet_primitive *out);
+
+/*
+ Borrows the per-point primitive index (−1 for none), one per input point.
+
+ # Safety
+ `p` is NULL or live.
+ */
+const int64_t *sfcnet_primitives_assignment(const struct sfcnet_primitives *p);
+
+/*
+ Frees primitives; NULL is ignored.
+
+ # Safety
+ `p` is NULL or a pointer from `sfcnet_extract` that was not freed yet.
+ */
+void sfcnet_primitives_free(struct sfcnet_primitives *p);
+
+/*
+ The reconstruction hand-off: sharp points replaced by their consolidated positions (NaN
+ points dropped), farthest-point subsampled to `n_points` (0: all), normals estimated by PCA
+ and oriented consistently over the whole cloud. Arguments as [`sfcnet_detect`].
+
+ # Safety
+ As for [`sfcnet_detect`].
+ */
+enum sfcnet_status sfcnet_handoff(const struct sfcnet_params *params,
+                                  const float *xyz,
+                                  size_t n,
+                                  size_t stride_bytes,
+                                  size_t n_points,
+                                  struct sfcnet_cloud **out);
+
+/*
+ Number of points of a hand-off cloud (0 for NULL).
+
+ # Safety
+ `c` is NULL or live.
+ */
+size_t sfcnet_cloud_size(const struct sfcnet_cloud *c);
+
+/*
+ Borrows the positions, 3 floats per point.
+
+ # Safety
+ `c` is NULL or live.
+ */
+const float *sfcnet_cloud_positions(const struct sfcnet_cloud *c);
+
+/*
+ Borrows the unit normals, 3 floats per point.
+
+ # Safety
+ `c` is NULL or live.
+ */
+const float *sfcnet_cloud_normals(const struct sfcnet_cloud *c);
+
+/*
+ Borrows the sharp flags (1 sharp, 0 smooth), one per point.
+
+ # Safety
+ `c` is NULL or live.
+ */
+const uint8_t *sfcnet_cloud_sharp(const struct sfcnet_cloud *c);
+
+/*
+ Frees a hand-off cloud; NULL is ignored.
+
+ # Safety
+ `c` is NULL or a pointer from `sfcnet_handoff` that was not freed yet.
+ */
+void sfcnet_cloud_free(struct sfcnet_cloud *c);
 
 /*
  Frees a result; NULL is ignored. The result and every pointer borrowed from it are invalid

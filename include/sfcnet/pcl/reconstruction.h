@@ -1,0 +1,57 @@
+/* sfcnet::reconstructPoisson: consolidate, orient normals over the whole cloud, mesh with
+ * pcl::Poisson. */
+#pragma once
+
+#include <pcl/PolygonMesh.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/surface/poisson.h>
+
+#include <cstddef>
+
+#include "sfcnet/sfcnet.hpp"
+
+namespace sfcnet {
+
+/// The reconstruction hand-off as a PCL cloud: sharp points moved onto their creases,
+/// farthest-point subsampled to `n_points` (0: all finite points), normals estimated by PCA and
+/// oriented consistently over the whole cloud (PCL's own NormalEstimation orients towards a
+/// viewpoint, which is wrong on closed objects).
+template <typename PointT>
+pcl::PointCloud<pcl::PointNormal> handoffCloud(const pcl::PointCloud<PointT>& cloud, std::size_t n_points = 0,
+                                               const sfcnet_params& params = defaultParams()) {
+  pcl::PointCloud<pcl::PointNormal> out;
+  if (cloud.empty()) return out;
+  sfcnet_cloud* raw = nullptr;
+  const sfcnet_status st = sfcnet_handoff(&params, &cloud[0].x, cloud.size(), sizeof(PointT), n_points, &raw);
+  if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
+  const std::size_t n = sfcnet_cloud_size(raw);
+  const float* p = sfcnet_cloud_positions(raw);
+  const float* q = sfcnet_cloud_normals(raw);
+  out.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    out[i].x = p[3 * i];
+    out[i].y = p[3 * i + 1];
+    out[i].z = p[3 * i + 2];
+    out[i].normal_x = q[3 * i];
+    out[i].normal_y = q[3 * i + 1];
+    out[i].normal_z = q[3 * i + 2];
+  }
+  sfcnet_cloud_free(raw);
+  return out;
+}
+
+/// Screened Poisson reconstruction (pcl::Poisson, octree `depth`) of the hand-off cloud.
+template <typename PointT>
+pcl::PolygonMesh reconstructPoisson(const pcl::PointCloud<PointT>& cloud, int depth = 8, std::size_t n_points = 0,
+                                    const sfcnet_params& params = defaultParams()) {
+  auto oriented = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>(handoffCloud(cloud, n_points, params));
+  pcl::Poisson<pcl::PointNormal> poisson;
+  poisson.setDepth(depth);
+  poisson.setInputCloud(oriented);
+  pcl::PolygonMesh mesh;
+  poisson.reconstruct(mesh);
+  return mesh;
+}
+
+}  // namespace sfcnet
