@@ -74,4 +74,16 @@ if [ "$cli" != "$pcl" ] || [ "$cli" != "$c" ]; then
   exit 1
 fi
 
+# The native tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Poisson
+# reconstruction is left out here: pcl::Poisson (uninstrumented libpcl_surface) frees memory
+# that the instrumented test allocated through Eigen's aligned allocator, which ASan reports as
+# a bad free in PCL's own code, not ours.
+say "native tests under ASan + UBSan"
+san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+cmake -S cpp -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
+cmake --build target/cpp-asan -j2 --target test_c_abi test_pcl_filters
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_c_abi
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_pcl_filters --gtest_filter=-Reconstruction.*
+
 say "all tests passed"
