@@ -65,7 +65,8 @@ cmake -S cpp/examples -B target/consumer-build -DCMAKE_PREFIX_PATH="$PWD/target/
 cmake --build target/consumer-build -j2
 target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
 cli=$(awk '{print $2}' target/cli.txt)
-pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd | awk '{print $1}')
+pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd target/part_mesh.ply | awk '{print $1}')
+grep -aq "element face" target/part_mesh.ply || { echo "the PCL example wrote no mesh"; exit 1; }
 awk 'f {print $1, $2, $3} /^DATA/ {f=1}' target/part.pcd > target/part.xyz
 c=$(target/consumer-build/detect_c target/part.xyz | awk '{print $1}')
 echo "sharp points: CLI $cli, PCL filter $pcl, C example $c"
