@@ -37,6 +37,7 @@ pub mod normalize;
 pub mod oracle;
 pub mod output;
 pub mod progress;
+pub mod render;
 pub mod sampling;
 pub mod shapes;
 pub mod synth;

@@ -232,3 +232,26 @@ fn consolidate_writes_oriented_normals_and_sharp_flags() {
     let sharp = j.attribute("sharp").unwrap().to_f64().iter().filter(|&&s| s == 1.0).count();
     assert_eq!(j.len(), 5000 + sharp);
 }
+
+#[test]
+fn render_draws_sharp_points_red() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("v.png");
+    let st = sfcnet()
+        .args(["render", "-q", EXAMPLE, "--view", "top", "--width", "320", "--height", "200", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+    let mut reader = dec.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (320, 200));
+    let px: Vec<&[u8]> = buf[..info.buffer_size()].chunks(3).collect();
+    let red = px.iter().filter(|p| p[0] == 220 && p[1] == 30 && p[2] == 30).count();
+    let grey = px.iter().filter(|p| p[0] == p[1] && p[1] == p[2] && p[0] < 255).count();
+    assert!(red > 100 && grey > 1000, "red {red}, grey {grey}");
+    let bad = sfcnet().args(["render", "-q", EXAMPLE, "--view", "under", "-o"]).arg(&out).output().unwrap();
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown view `under`"));
+}

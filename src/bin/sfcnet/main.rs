@@ -6,6 +6,7 @@ mod consolidate;
 mod data;
 mod eval;
 mod extract;
+mod render;
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
@@ -151,6 +152,8 @@ enum Command {
     /// Write a reconstruction-ready cloud: sharp points consolidated, subsampled, with
     /// consistently oriented normals (and optionally a MeshLab Screened Poisson script).
     Consolidate(consolidate::ConsolidateArgs),
+    /// Draw a cloud, its sharp points and optionally its primitives into a PNG.
+    Render(render::RenderArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
     Extract(extract::ExtractArgs),
     /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
@@ -223,6 +226,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Eval(args) => eval::run(args, cli.quiet),
         Command::Extract(args) => extract::run(args, cli.quiet),
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
+        Command::Render(args) => render::run(args, cli.quiet),
         Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
     }
 }
