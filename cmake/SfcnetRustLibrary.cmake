@@ -19,13 +19,17 @@ add_custom_target(sfcnet_cargo_build ALL
 
 add_library(sfcnet_c INTERFACE)
 set_target_properties(sfcnet_c PROPERTIES EXPORT_NAME sfcnet)
+# include/ for the C ABI and the PCL headers; target/cxxbridge for the cxx bridge's generated
+# headers (`sfcnet/src/cxx_bridge.rs.h`, `rust/cxx.h`), which are installed beside them.
 target_include_directories(sfcnet_c INTERFACE
   $<BUILD_INTERFACE:${SFCNET_ROOT}/include>
+  $<BUILD_INTERFACE:${SFCNET_ROOT}/target/cxxbridge>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# The Rust standard library needs pthread, dl and libm from the C side.
+# The Rust standard library needs pthread, dl and libm from the C side; the cxx bridge's C++
+# glue, bundled in the same archive, needs libstdc++ (C programs link it too).
 target_link_libraries(sfcnet_c INTERFACE
   $<BUILD_INTERFACE:${SFCNET_STATIC_LIB}>
   $<INSTALL_INTERFACE:$<INSTALL_PREFIX>/${CMAKE_INSTALL_LIBDIR}/${SFCNET_STATIC_NAME}>
-  Threads::Threads ${CMAKE_DL_LIBS} m)
+  Threads::Threads ${CMAKE_DL_LIBS} m stdc++)
 add_dependencies(sfcnet_c sfcnet_cargo_build)
 add_library(sfcnet::sfcnet ALIAS sfcnet_c)

@@ -13,6 +13,12 @@ target_compile_options(test_c_abi PRIVATE -Wall -Wextra -Werror)
 target_link_libraries(test_c_abi PRIVATE sfcnet::sfcnet)
 add_test(NAME c_abi COMMAND test_c_abi)
 
+# The C++ API through cxx.
+add_executable(test_cxx tests/test_cxx.cpp)
+set_target_properties(test_cxx PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_link_libraries(test_cxx PRIVATE sfcnet::sfcnet)
+add_test(NAME cxx_api COMMAND test_cxx)
+
 # PCL's own RANSAC, an independent implementation that tests/pcl_crosscheck.rs compares with.
 option(SFCNET_WITH_PCL "Build the PCL cross-check tools" ON)
 if(SFCNET_WITH_PCL)
@@ -45,6 +51,12 @@ endif()
 include(CMakePackageConfigHelpers)
 install(DIRECTORY "${SFCNET_ROOT}/include/sfcnet" DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES "${SFCNET_STATIC_LIB}" DESTINATION ${CMAKE_INSTALL_LIBDIR})
+# cxx's generated headers are symlinks into cargo's build tree: install their contents.
+install(CODE "
+  file(COPY \"${SFCNET_ROOT}/target/cxxbridge/sfcnet/src/cxx_bridge.rs.h\"
+       DESTINATION \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_INCLUDEDIR}/sfcnet/src\" FOLLOW_SYMLINK_CHAIN)
+  file(COPY \"${SFCNET_ROOT}/target/cxxbridge/rust/cxx.h\"
+       DESTINATION \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_INCLUDEDIR}/rust\" FOLLOW_SYMLINK_CHAIN)")
 set(SFCNET_EXPORTED sfcnet_c)
 if(SFCNET_WITH_PCL)
   list(APPEND SFCNET_EXPORTED sfcnet_pcl)

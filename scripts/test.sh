@@ -65,7 +65,7 @@ cmake -S cpp/examples -B target/consumer-build -DCMAKE_PREFIX_PATH="$PWD/target/
 cmake --build target/consumer-build -j2
 target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
 cli=$(awk '{print $2}' target/cli.txt)
-pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd target/part_mesh.ply | awk '{print $1}')
+pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd target/part_mesh.ply | awk '/points sharp/ {print $1}')
 grep -aq "element face" target/part_mesh.ply || { echo "the PCL example wrote no mesh"; exit 1; }
 awk 'f {print $1, $2, $3} /^DATA/ {f=1}' target/part.pcd > target/part.xyz
 c=$(target/consumer-build/detect_c target/part.xyz | awk '{print $1}')
@@ -83,8 +83,9 @@ say "native tests under ASan + UBSan"
 san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake -S cpp -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
-cmake --build target/cpp-asan -j2 --target test_c_abi test_pcl_filters
+cmake --build target/cpp-asan -j2 --target test_c_abi test_cxx test_pcl_filters
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_c_abi
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_cxx
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_pcl_filters --gtest_filter=-Reconstruction.*
 
 say "all tests passed"

@@ -24,6 +24,7 @@ pub mod abc;
 pub mod cloud;
 pub mod consolidate;
 pub mod curves;
+pub mod cxx_bridge;
 pub mod detect;
 pub mod eval;
 pub mod extract;
