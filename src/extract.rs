@@ -188,12 +188,7 @@ fn spacing_and_band(pts: &[[f32; 3]], index: &NeighborIndex) -> (f64, f64) {
         .map_knn(pts, 9, |_, nb| {
             let nn = nb.get(1).map_or(0.0, |x| (x.1 as f64).sqrt());
             let q: Vec<V> = nb.iter().map(|x| v(&pts[x.0 as usize])).collect();
-            let mean = q.iter().sum::<V>() / q.len() as f64;
-            let mut cov = Matrix3::zeros();
-            for p in &q {
-                let d = p - mean;
-                cov += d * d.transpose();
-            }
+            let (_, cov) = scatter(&q);
             let ev = (cov / q.len() as f64).symmetric_eigenvalues();
             let mut e = [ev[0].max(0.0), ev[1].max(0.0), ev[2].max(0.0)];
             e.sort_by(f64::total_cmp);
@@ -203,13 +198,19 @@ fn spacing_and_band(pts: &[[f32; 3]], index: &NeighborIndex) -> (f64, f64) {
     (median(rows.iter().map(|r| r.0).collect()), median(rows.iter().map(|r| r.1).collect()))
 }
 
-fn fit_line(q: &[V]) -> Option<Model> {
-    let mean = q.iter().sum::<V>() / q.len() as f64;
+/// Mean and (unnormalised) scatter matrix of `q`.
+fn scatter(q: &[V]) -> (V, Matrix3<f64>) {
+    let mean = q.iter().sum::<V>() / q.len().max(1) as f64;
     let mut cov = Matrix3::zeros();
     for p in q {
         let d = p - mean;
         cov += d * d.transpose();
     }
+    (mean, cov)
+}
+
+fn fit_line(q: &[V]) -> Option<Model> {
+    let (mean, cov) = scatter(q);
     let e = cov.symmetric_eigen();
     let i = e.eigenvalues.imax();
     Some(Model::Line { p: mean, d: e.eigenvectors.column(i).normalize() })
@@ -219,12 +220,7 @@ fn fit_circle(q: &[V], max_r: f64) -> Option<Model> {
     if q.len() < 3 {
         return None;
     }
-    let mean = q.iter().sum::<V>() / q.len() as f64;
-    let mut cov = Matrix3::zeros();
-    for p in q {
-        let d = p - mean;
-        cov += d * d.transpose();
-    }
+    let (mean, cov) = scatter(q);
     let e = cov.symmetric_eigen();
     let n: V = e.eigenvectors.column(e.eigenvalues.imin()).normalize();
     let x: V = e.eigenvectors.column(e.eigenvalues.imax()).normalize();

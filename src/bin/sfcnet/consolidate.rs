@@ -6,8 +6,6 @@ use clap::Args;
 use sfcnet::handoff::{PoissonParams, SharpPoints, handoff_cloud, screened_poisson_mlx};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 
-use crate::Method;
-
 #[derive(Args)]
 pub struct ConsolidateArgs {
     /// Input cloud; one that carries `sharp` and `dx dy dz` (from `sfcnet detect` or
@@ -31,15 +29,8 @@ pub struct ConsolidateArgs {
     /// Poisson reconstruction depth written into the script.
     #[arg(long, default_value_t = 8)]
     depth: u32,
-    /// Detection method.
-    #[arg(long, value_enum, default_value = "classic")]
-    method: Method,
-    /// Neighbours per point for the classic detector.
-    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
-    k: usize,
-    /// Fixed detection threshold (adaptive when absent).
-    #[arg(long)]
-    threshold: Option<f32>,
+    #[command(flatten)]
+    detection: crate::DetectionArgs,
     /// Seed of the subsampling.
     #[arg(long, default_value_t = 0)]
     seed: u64,
@@ -47,7 +38,7 @@ pub struct ConsolidateArgs {
 
 pub fn run(a: ConsolidateArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
-    let f = crate::features_of(&cloud, a.method, a.k, a.threshold)?;
+    let f = a.detection.features(&cloud)?;
     let mode = if a.join { SharpPoints::Join } else { SharpPoints::Replace };
     let out = handoff_cloud(&cloud, &f, mode, a.points, a.normal_k, a.seed)
         .map_err(|e| format!("{}: {e}", a.input.display()))?;

@@ -7,8 +7,6 @@ use sfcnet::extract::{ExtractParams, extract, to_obj};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 use sfcnet::{Normalization, PointCloud};
 
-use crate::Method;
-
 #[derive(Args)]
 pub struct ExtractArgs {
     /// A cloud (detection runs first) or a PLY written by `sfcnet detect` (its `sharp` and
@@ -26,15 +24,8 @@ pub struct ExtractArgs {
     /// With --resample: write the cloud with each primitive's points replaced by its samples.
     #[arg(long, requires = "resample")]
     resampled: Option<PathBuf>,
-    /// Detection method (when INPUT has no `sharp` property).
-    #[arg(long, value_enum, default_value = "classic")]
-    method: Method,
-    /// Neighbours per point for the classic detector.
-    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
-    k: usize,
-    /// Fixed detection threshold (adaptive when absent).
-    #[arg(long)]
-    threshold: Option<f32>,
+    #[command(flatten)]
+    detection: crate::DetectionArgs,
     /// Inlier distance of the fits (input units; default derived from the points).
     #[arg(long)]
     inlier_threshold: Option<f32>,
@@ -51,7 +42,7 @@ pub struct ExtractArgs {
 
 /// The sharp points (consolidated) of `cloud`, with their indices in it.
 fn sharp_points(cloud: &PointCloud, a: &ExtractArgs) -> Result<(Vec<[f32; 3]>, Vec<usize>), String> {
-    let f = crate::features_of(cloud, a.method, a.k, a.threshold)?;
+    let f = a.detection.features(cloud)?;
     let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
     Ok((idx.iter().map(|&i| f.consolidated[i]).collect(), idx))
 }

@@ -42,9 +42,31 @@ pub(crate) enum Method {
     Classic,
 }
 
-/// The detection behind `extract` and `consolidate`: read from a cloud that already carries
-/// `sharp` (and `dx dy dz`, as `sfcnet detect` or `sfcnet data label` write them), else computed.
-pub(crate) fn features_of(
+/// Detection options shared by the commands that detect before they work.
+#[derive(clap::Args)]
+pub(crate) struct DetectionArgs {
+    /// Detection method (when INPUT has no `sharp` property).
+    #[arg(long, value_enum, default_value = "classic")]
+    method: Method,
+    /// Neighbours per point for the classic detector.
+    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+    k: usize,
+    /// Fixed detection threshold (adaptive when absent).
+    #[arg(long)]
+    threshold: Option<f32>,
+}
+
+impl DetectionArgs {
+    /// See [`features_of`].
+    pub(crate) fn features(&self, cloud: &sfcnet::PointCloud) -> Result<sfcnet::detect::Features, String> {
+        features_of(cloud, self.method, self.k, self.threshold)
+    }
+}
+
+/// The detection behind `extract`, `consolidate` and `render`: read from a cloud that already
+/// carries `sharp` (and `dx dy dz`, as `sfcnet detect` or `sfcnet data label` write them), else
+/// computed.
+fn features_of(
     cloud: &sfcnet::PointCloud,
     method: Method,
     k: usize,

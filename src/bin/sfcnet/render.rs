@@ -6,8 +6,6 @@ use clap::Args;
 use sfcnet::io::read_cloud;
 use sfcnet::render::{View, render, write_png};
 
-use crate::Method;
-
 #[derive(Args)]
 pub struct RenderArgs {
     /// A cloud (detection runs first) or a PLY from `sfcnet detect` / `sfcnet data label`.
@@ -27,15 +25,8 @@ pub struct RenderArgs {
     /// Image height in pixels.
     #[arg(long, default_value_t = 768)]
     height: usize,
-    /// Detection method (when INPUT has no `sharp` property).
-    #[arg(long, value_enum, default_value = "classic")]
-    method: Method,
-    /// Neighbours per point for the classic detector.
-    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
-    k: usize,
-    /// Fixed detection threshold (adaptive when absent).
-    #[arg(long)]
-    threshold: Option<f32>,
+    #[command(flatten)]
+    detection: crate::DetectionArgs,
 }
 
 pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
@@ -45,7 +36,7 @@ pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
         return Err("width and height must be between 1 and 16384".into());
     }
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
-    let f = crate::features_of(&cloud, a.method, a.k, a.threshold)?;
+    let f = a.detection.features(&cloud)?;
     let prims = if a.primitives {
         let norm = f.normalization;
         let sharp: Vec<[f32; 3]> =
