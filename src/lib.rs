@@ -35,6 +35,7 @@ pub mod mesh;
 pub mod metrics;
 pub mod neighbors;
 pub mod normalize;
+pub mod ops;
 pub mod oracle;
 pub mod output;
 pub mod progress;

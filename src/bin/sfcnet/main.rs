@@ -6,6 +6,7 @@ mod consolidate;
 mod data;
 mod eval;
 mod extract;
+mod filters;
 mod render;
 
 #[global_allocator]
@@ -174,6 +175,10 @@ enum Command {
     /// Write a reconstruction-ready cloud: sharp points consolidated, subsampled, with
     /// consistently oriented normals (and optionally a MeshLab Screened Poisson script).
     Consolidate(consolidate::ConsolidateArgs),
+    /// List the registered operations with their MeshLab and python names and parameters.
+    Filters,
+    /// Run one registered operation by name with typed `--param key=value` parameters.
+    Filter(filters::FilterArgs),
     /// Draw a cloud, its sharp points and optionally its primitives into a PNG.
     Render(render::RenderArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
@@ -249,6 +254,8 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Extract(args) => extract::run(args, cli.quiet),
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Render(args) => render::run(args, cli.quiet),
+        Command::Filters => filters::list(),
+        Command::Filter(args) => filters::run_filter(args, cli.quiet),
         Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
     }
 }

@@ -1,0 +1,410 @@
+//! The operation registry: every processing step declared once, with a machine name, a
+//! MeshLab-style human name, a python-style name, a description and typed parameters (defaults,
+//! ranges, help), so that `sfcnet filters`, `sfcnet filter NAME …` and (later) MeshLab scripts
+//! and YAML pipelines share one declaration.
+
+use thiserror::Error;
+
+use crate::cloud::PointCloud;
+use crate::detect::{ClassicDetector, ClassicParams, Threshold, detect_cloud};
+use crate::handoff::{SharpPoints, handoff_cloud};
+use crate::neighbors::farthest_point_sampling;
+use crate::normalize::Normalization;
+
+/// Errors of the registry; each lists what is known.
+#[derive(Debug, Error, PartialEq)]
+pub enum OpError {
+    /// No operation has this name.
+    #[error("unknown operation `{name}`; known: {known}")]
+    UnknownOperation {
+        /// The name asked for.
+        name: String,
+        /// The known machine names.
+        known: String,
+    },
+    /// The operation has no such parameter.
+    #[error("operation `{op}` has no parameter `{name}`; known: {known}")]
+    UnknownParameter {
+        /// The operation.
+        op: String,
+        /// The parameter asked for.
+        name: String,
+        /// Its known parameters.
+        known: String,
+    },
+    /// A value does not parse as the parameter's type or lies outside its range.
+    #[error("operation `{op}`, parameter `{name}`: {reason}")]
+    BadValue {
+        /// The operation.
+        op: String,
+        /// The parameter.
+        name: String,
+        /// Expected type or range.
+        reason: String,
+    },
+    /// The operation failed on the data.
+    #[error("operation `{op}`: {reason}")]
+    Failed {
+        /// The operation.
+        op: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// The type of a parameter (with MeshLab's name for it).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParamType {
+    /// `RichBool`.
+    Bool,
+    /// `RichInt` within `[min, max]`.
+    Int {
+        /// Smallest value.
+        min: i64,
+        /// Largest value.
+        max: i64,
+    },
+    /// `RichFloat` within `[min, max]`.
+    Float {
+        /// Smallest value.
+        min: f64,
+        /// Largest value.
+        max: f64,
+    },
+    /// `RichEnum` with these choices.
+    Enum(&'static [&'static str]),
+}
+
+impl ParamType {
+    /// MeshLab's type name.
+    pub fn meshlab(&self) -> &'static str {
+        match self {
+            ParamType::Bool => "RichBool",
+            ParamType::Int { .. } => "RichInt",
+            ParamType::Float { .. } => "RichFloat",
+            ParamType::Enum(_) => "RichEnum",
+        }
+    }
+}
+
+/// A parameter value.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Value {
+    /// A flag.
+    Bool(bool),
+    /// An integer.
+    Int(i64),
+    /// A number.
+    Float(f64),
+    /// One of an enum's choices.
+    Enum(String),
+}
+
+impl std::fmt::Display for Value {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Value::Bool(b) => write!(f, "{b}"),
+            Value::Int(i) => write!(f, "{i}"),
+            Value::Float(x) => write!(f, "{x}"),
+            Value::Enum(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+/// One declared parameter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamSpec {
+    /// snake_case name (CLI `--param`, YAML `options`).
+    pub name: &'static str,
+    /// MeshLab-style description.
+    pub human: &'static str,
+    /// Its type and range.
+    pub kind: ParamType,
+    /// Its default.
+    pub default: Value,
+    /// Help text.
+    pub help: &'static str,
+}
+
+impl ParamSpec {
+    /// Parses `text` as this parameter's value, checking the type and range.
+    pub fn parse(&self, op: &str, text: &str) -> Result<Value, OpError> {
+        let bad = |reason: String| OpError::BadValue { op: op.into(), name: self.name.into(), reason };
+        match &self.kind {
+            ParamType::Bool => match text {
+                "true" | "1" => Ok(Value::Bool(true)),
+                "false" | "0" => Ok(Value::Bool(false)),
+                _ => Err(bad(format!("`{text}` is not a bool (true/false)"))),
+            },
+            ParamType::Int { min, max } => {
+                let v: i64 = text.parse().map_err(|_| bad(format!("`{text}` is not an integer")))?;
+                if v < *min || v > *max {
+                    return Err(bad(format!("{v} is outside [{min}, {max}]")));
+                }
+                Ok(Value::Int(v))
+            }
+            ParamType::Float { min, max } => {
+                let v: f64 = text.parse().map_err(|_| bad(format!("`{text}` is not a number")))?;
+                if !v.is_finite() || v < *min || v > *max {
+                    return Err(bad(format!("{v} is outside [{min}, {max}]")));
+                }
+                Ok(Value::Float(v))
+            }
+            ParamType::Enum(choices) => {
+                if choices.contains(&text) {
+                    Ok(Value::Enum(text.into()))
+                } else {
+                    Err(bad(format!("`{text}` is not one of {}", choices.join(", "))))
+                }
+            }
+        }
+    }
+}
+
+/// One declared operation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OpSpec {
+    /// Machine name (`sharp_features`).
+    pub name: &'static str,
+    /// MeshLab-style name ("Point Set: Sharp Feature Detection").
+    pub human: &'static str,
+    /// python-style name (`apply_sharp_feature_detection`).
+    pub python: &'static str,
+    /// What it does.
+    pub description: &'static str,
+    /// Its parameters.
+    pub params: Vec<ParamSpec>,
+}
+
+fn detection_params() -> Vec<ParamSpec> {
+    vec![
+        ParamSpec {
+            name: "k",
+            human: "Neighbours per point",
+            kind: ParamType::Int { min: 3, max: 1024 },
+            default: Value::Int(crate::detect::classic::DEFAULT_K as i64),
+            help: "Neighbourhood size of the covariance analysis.",
+        },
+        ParamSpec {
+            name: "threshold",
+            human: "Sharpness threshold",
+            kind: ParamType::Float { min: -1.0, max: 1.0 },
+            default: Value::Float(-1.0),
+            help: "Fixed threshold on the sharpness score in [0,1]; negative selects the adaptive threshold.",
+        },
+    ]
+}
+
+/// Every operation, in a stable order.
+pub fn registry() -> Vec<OpSpec> {
+    vec![
+        OpSpec {
+            name: "normalize",
+            human: "Point Set: Normalize to Unit Box",
+            python: "apply_normalize_to_unit_box",
+            description: "Centres the bounding box at the origin and scales by half its longest side, so the cloud fits [-1,1]^3.",
+            params: vec![],
+        },
+        OpSpec {
+            name: "subsample",
+            human: "Sampling: Point Cloud Subsampling",
+            python: "generate_point_cloud_subsampling",
+            description: "Keeps `points` points by farthest-point sampling, or one centroid per voxel of side `voxel`.",
+            params: vec![
+                ParamSpec {
+                    name: "method",
+                    human: "Method",
+                    kind: ParamType::Enum(&["farthest", "voxel"]),
+                    default: Value::Enum("farthest".into()),
+                    help: "farthest: farthest-point sampling; voxel: one centroid per occupied voxel.",
+                },
+                ParamSpec {
+                    name: "points",
+                    human: "Number of points",
+                    kind: ParamType::Int { min: 1, max: i64::MAX },
+                    default: Value::Int(10_000),
+                    help: "Points kept by farthest-point sampling.",
+                },
+                ParamSpec {
+                    name: "voxel",
+                    human: "Voxel size (fraction of the longest side)",
+                    kind: ParamType::Float { min: 1e-6, max: 1.0 },
+                    default: Value::Float(0.01),
+                    help: "Voxel side as a fraction of the bounding box's longest side.",
+                },
+                ParamSpec {
+                    name: "seed",
+                    human: "Random seed",
+                    kind: ParamType::Int { min: 0, max: i64::MAX },
+                    default: Value::Int(0),
+                    help: "Seed of the first farthest-point sample.",
+                },
+            ],
+        },
+        OpSpec {
+            name: "estimate_normals",
+            human: "Normals: Compute Oriented Normals",
+            python: "compute_oriented_normals",
+            description: "PCA normals of the k nearest neighbours, oriented consistently over the whole cloud (minimum spanning tree).",
+            params: vec![ParamSpec {
+                name: "k",
+                human: "Neighbours per point",
+                kind: ParamType::Int { min: 3, max: 1024 },
+                default: Value::Int(12),
+                help: "Neighbourhood size.",
+            }],
+        },
+        OpSpec {
+            name: "sharp_features",
+            human: "Point Set: Sharp Feature Detection",
+            python: "apply_sharp_feature_detection",
+            description: "Labels every point sharp or smooth and adds sharp, sharpness, dx dy dz and red green blue, as `sfcnet detect` writes them.",
+            params: detection_params(),
+        },
+        OpSpec {
+            name: "consolidate",
+            human: "Point Set: Sharp Feature Consolidation",
+            python: "apply_sharp_feature_consolidation",
+            description: "Moves sharp points onto their creases, subsamples, and adds normals oriented over the whole cloud (the reconstruction hand-off).",
+            params: {
+                let mut p = detection_params();
+                p.push(ParamSpec {
+                    name: "points",
+                    human: "Number of points (0: all)",
+                    kind: ParamType::Int { min: 0, max: i64::MAX },
+                    default: Value::Int(0),
+                    help: "Farthest-point subsampling to this many points; 0 keeps all.",
+                });
+                p.push(ParamSpec {
+                    name: "join",
+                    human: "Keep original sharp points",
+                    kind: ParamType::Bool,
+                    default: Value::Bool(false),
+                    help: "Add the consolidated points beside the originals instead of replacing them.",
+                });
+                p
+            },
+        },
+    ]
+}
+
+/// The operation called `name` (machine, human or python name).
+pub fn find(name: &str) -> Result<OpSpec, OpError> {
+    let all = registry();
+    all.iter().find(|o| o.name == name || o.human == name || o.python == name).cloned().ok_or_else(|| {
+        OpError::UnknownOperation {
+            name: name.into(),
+            known: all.iter().map(|o| o.name).collect::<Vec<_>>().join(", "),
+        }
+    })
+}
+
+/// Resolved parameter values of one call: the defaults overridden by `given` (`key`, text).
+pub fn resolve(op: &OpSpec, given: &[(String, String)]) -> Result<Vec<(&'static str, Value)>, OpError> {
+    let mut values: Vec<(&'static str, Value)> = op.params.iter().map(|p| (p.name, p.default.clone())).collect();
+    for (k, text) in given {
+        let Some(i) = op.params.iter().position(|p| p.name == k) else {
+            return Err(OpError::UnknownParameter {
+                op: op.name.into(),
+                name: k.clone(),
+                known: if op.params.is_empty() {
+                    "none".into()
+                } else {
+                    op.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ")
+                },
+            });
+        };
+        values[i].1 = op.params[i].parse(op.name, text)?;
+    }
+    Ok(values)
+}
+
+fn get<'a>(values: &'a [(&'static str, Value)], name: &str) -> &'a Value {
+    &values.iter().find(|(n, _)| *n == name).expect("declared parameter").1
+}
+
+fn int(values: &[(&'static str, Value)], name: &str) -> i64 {
+    match get(values, name) {
+        Value::Int(i) => *i,
+        _ => 0,
+    }
+}
+
+fn float(values: &[(&'static str, Value)], name: &str) -> f64 {
+    match get(values, name) {
+        Value::Float(x) => *x,
+        _ => 0.0,
+    }
+}
+
+fn detector(values: &[(&'static str, Value)]) -> ClassicDetector {
+    let t = float(values, "threshold");
+    let threshold = if t < 0.0 { Threshold::default() } else { Threshold::Fixed(t as f32) };
+    ClassicDetector::new(ClassicParams { k: int(values, "k") as usize, threshold })
+}
+
+/// One centroid per occupied voxel of side `voxel · longest side`, in first-seen voxel order.
+fn voxel_centroids(points: &[[f32; 3]], fraction: f64) -> Vec<[f32; 3]> {
+    let Ok(norm) = Normalization::fit(points) else { return Vec::new() };
+    let side = fraction * 2.0; // the normalised frame spans 2 along the longest side
+    let mut cells: std::collections::HashMap<[i64; 3], ([f64; 3], usize, usize)> = std::collections::HashMap::new();
+    for (i, &p) in points.iter().enumerate() {
+        let q = norm.apply(p);
+        let key = q.map(|c| ((c as f64 + 1.0) / side).floor() as i64);
+        let e = cells.entry(key).or_insert(([0.0; 3], 0, i));
+        for (acc, c) in e.0.iter_mut().zip(p) {
+            *acc += c as f64;
+        }
+        e.1 += 1;
+    }
+    let mut v: Vec<([f64; 3], usize, usize)> = cells.into_values().collect();
+    v.sort_by_key(|c| c.2);
+    v.into_iter().map(|(s, n, _)| s.map(|c| (c / n as f64) as f32)).collect()
+}
+
+/// Runs `op` with `values` on `cloud`.
+pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) -> Result<PointCloud, OpError> {
+    let fail = |reason: String| OpError::Failed { op: op.name.into(), reason };
+    match op.name {
+        "normalize" => {
+            let norm = Normalization::fit(cloud.positions()).map_err(|e| fail(e.to_string()))?;
+            let mut out = cloud.clone();
+            out.set_positions(norm.apply_all(cloud.positions())).map_err(|e| fail(e.to_string()))?;
+            Ok(out)
+        }
+        "subsample" => {
+            let pts = match get(values, "method") {
+                Value::Enum(m) if m == "voxel" => voxel_centroids(cloud.positions(), float(values, "voxel")),
+                _ => {
+                    let keep = farthest_point_sampling(
+                        cloud.positions(),
+                        int(values, "points") as usize,
+                        int(values, "seed") as u64,
+                    );
+                    keep.iter().map(|&i| cloud.positions()[i]).collect()
+                }
+            };
+            PointCloud::try_new(pts).map_err(|e| fail(e.to_string()))
+        }
+        "estimate_normals" => {
+            let k = int(values, "k") as usize;
+            let mut n = crate::handoff::estimate_normals(cloud.positions(), k).map_err(|e| fail(e.to_string()))?;
+            crate::handoff::orient_normals(cloud.positions(), &mut n, k).map_err(|e| fail(e.to_string()))?;
+            let mut out = cloud.clone();
+            out.set_normals(Some(n)).map_err(|e| fail(e.to_string()))?;
+            Ok(out)
+        }
+        "sharp_features" => {
+            let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| fail(e.to_string()))?;
+            crate::output::annotate(cloud, &f).map_err(|e| fail(e.to_string()))
+        }
+        "consolidate" => {
+            let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| fail(e.to_string()))?;
+            let mode =
+                if matches!(get(values, "join"), Value::Bool(true)) { SharpPoints::Join } else { SharpPoints::Replace };
+            let n = int(values, "points") as usize;
+            handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), 12, 0).map_err(|e| fail(e.to_string()))
+        }
+        other => Err(fail(format!("`{other}` is declared but has no implementation"))),
+    }
+}

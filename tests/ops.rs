@@ -1,0 +1,83 @@
+//! The operation registry: lookup by every name, typed parameter validation with helpful
+//! errors, and the same result through `sfcnet filter` as through the dedicated subcommand.
+
+use std::process::Command;
+
+use sfcnet::PointCloud;
+use sfcnet::io::read_cloud;
+use sfcnet::ops::{OpError, Value, find, registry, resolve, run};
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/data/part.ply");
+
+#[test]
+fn every_operation_is_found_by_each_of_its_names() {
+    for op in registry() {
+        assert_eq!(find(op.name).unwrap().name, op.name);
+        assert_eq!(find(op.human).unwrap().name, op.name);
+        assert_eq!(find(op.python).unwrap().name, op.name);
+        for p in &op.params {
+            // Every default is a valid value of its own type and range.
+            assert_eq!(p.parse(op.name, &p.default.to_string()).unwrap(), p.default, "{}.{}", op.name, p.name);
+        }
+    }
+    assert!(matches!(find("Point Set: Sharp Feature Consolidation"), Ok(o) if o.name == "consolidate"));
+}
+
+#[test]
+fn bad_names_types_and_ranges_are_explained() {
+    let e = find("smooth").unwrap_err().to_string();
+    assert!(e.contains("unknown operation `smooth`") && e.contains("sharp_features"), "{e}");
+    let op = find("sharp_features").unwrap();
+    let e = resolve(&op, &[("kk".into(), "3".into())]).unwrap_err().to_string();
+    assert!(e.contains("no parameter `kk`") && e.contains("k, threshold"), "{e}");
+    assert!(matches!(resolve(&op, &[("k".into(), "two".into())]), Err(OpError::BadValue { .. })));
+    let e = resolve(&op, &[("k".into(), "2".into())]).unwrap_err().to_string();
+    assert!(e.contains("2 is outside [3, 1024]"), "{e}");
+    let e = resolve(&op, &[("threshold".into(), "NaN".into())]).unwrap_err().to_string();
+    assert!(e.contains("outside"), "{e}");
+    let values = resolve(&op, &[("k".into(), "16".into())]).unwrap();
+    assert_eq!(values, vec![("k", Value::Int(16)), ("threshold", Value::Float(-1.0))]);
+    // A refused call writes nothing.
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o.ply");
+    let o = Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+        .args(["filter", "sharp_features", EXAMPLE, "--param", "k=1", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && !out.exists());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("outside [3, 1024]"));
+}
+
+#[test]
+fn filter_gives_the_same_cloud_as_detect() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a.ply"), d.path().join("b.ply"));
+    let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
+    assert!(sf(&["detect", "-q", EXAMPLE, "--k", "16", "-o", a.to_str().unwrap()]));
+    assert!(sf(&["filter", "-q", "sharp_features", EXAMPLE, "--param", "k=16", "-o", b.to_str().unwrap()]));
+    assert_eq!(read_cloud(&a, None).unwrap(), read_cloud(&b, None).unwrap());
+    // And consolidate through the registry equals the library's hand-off.
+    let c = d.path().join("c.ply");
+    let e = d.path().join("e.ply");
+    assert!(sf(&["consolidate", "-q", EXAMPLE, "--points", "2000", "-o", c.to_str().unwrap()]));
+    assert!(sf(&["filter", "-q", "consolidate", EXAMPLE, "--param", "points=2000", "-o", e.to_str().unwrap()]));
+    assert_eq!(read_cloud(&c, None).unwrap(), read_cloud(&e, None).unwrap());
+}
+
+#[test]
+fn voxel_subsampling_by_hand() {
+    // Unit-cube corners fall into 8 different voxels of half the side; two points 0.01 apart
+    // share one, which becomes their mean.
+    let mut pts: Vec<[f32; 3]> =
+        (0..8).map(|i| [(i & 1) as f32, ((i >> 1) & 1) as f32, ((i >> 2) & 1) as f32]).collect();
+    pts.push([0.01, 0.0, 0.0]);
+    let cloud = PointCloud::try_new(pts).unwrap();
+    let op = find("subsample").unwrap();
+    let values = resolve(&op, &[("method".into(), "voxel".into()), ("voxel".into(), "0.5".into())]).unwrap();
+    let out = run(&op, &values, &cloud).unwrap();
+    assert_eq!(out.len(), 8);
+    assert!(out.positions().iter().any(|p| (p[0] - 0.005).abs() < 1e-6 && p[1] == 0.0 && p[2] == 0.0));
+    let values = resolve(&op, &[("points".into(), "3".into())]).unwrap();
+    assert_eq!(run(&op, &values, &cloud).unwrap().len(), 3);
+}
