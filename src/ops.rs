@@ -232,13 +232,7 @@ pub fn registry() -> Vec<OpSpec> {
                     default: Value::Float(0.01),
                     help: "Voxel side as a fraction of the bounding box's longest side.",
                 },
-                ParamSpec {
-                    name: "seed",
-                    human: "Random seed",
-                    kind: ParamType::Int { min: 0, max: i64::MAX },
-                    default: Value::Int(0),
-                    help: "Seed of the first farthest-point sample.",
-                },
+                seed_param("Seed of the first farthest-point sample."),
             ],
         },
         OpSpec {
@@ -285,7 +279,67 @@ pub fn registry() -> Vec<OpSpec> {
                 p
             },
         },
+        OpSpec {
+            name: "extract_primitives",
+            human: "Point Set: Extract Feature Lines and Circles",
+            python: "compute_feature_primitives",
+            description: "Fits segments and circles/arcs to the consolidated sharp points (RANSAC) and adds `primitive` (int: primitive index, -1 for none) to every point.",
+            params: {
+                let mut p = detection_params();
+                p.push(seed_param("Seed of the RANSAC sampling."));
+                p
+            },
+        },
+        OpSpec {
+            name: "resample_creases",
+            human: "Point Set: Resample Creases Uniformly",
+            python: "generate_uniform_crease_resampling",
+            description: "Replaces the points of each extracted primitive by points at uniform spacing along it (beyond the paper: consolidated points are unevenly spread).",
+            params: {
+                let mut p = detection_params();
+                p.push(ParamSpec {
+                    name: "spacing",
+                    human: "Spacing (fraction of the longest side)",
+                    kind: ParamType::Float { min: 1e-5, max: 1.0 },
+                    default: Value::Float(0.005),
+                    help: "Distance between consecutive samples, as a fraction of the bounding box's longest side.",
+                });
+                p.push(seed_param("Seed of the RANSAC sampling."));
+                p
+            },
+        },
     ]
+}
+
+fn seed_param(help: &'static str) -> ParamSpec {
+    ParamSpec {
+        name: "seed",
+        human: "Random seed",
+        kind: ParamType::Int { min: 0, max: i64::MAX },
+        default: Value::Int(0),
+        help,
+    }
+}
+
+/// Detection, then extraction on the consolidated sharp points: the normalisation, the
+/// primitives in input coordinates, and each input point's primitive index (−1 for none).
+fn primitives_of(
+    cloud: &PointCloud,
+    values: &[(&'static str, Value)],
+) -> Result<(Normalization, Vec<crate::extract::Primitive>, Vec<i32>), String> {
+    let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| e.to_string())?;
+    let norm = f.normalization;
+    let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
+    let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
+    let params = crate::extract::ExtractParams { seed: int(values, "seed") as u64, ..Default::default() };
+    let ex = crate::extract::extract(&local, 1.0, &params);
+    let mut id = vec![-1i32; cloud.len()];
+    for (j, &i) in idx.iter().enumerate() {
+        if let Some(p) = ex.assignment[j] {
+            id[i] = p as i32;
+        }
+    }
+    Ok((norm, ex.primitives.into_iter().map(|e| e.primitive.denormalized(&norm)).collect(), id))
 }
 
 /// The operation called `name` (machine, human or python name).
@@ -404,6 +458,25 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
                 if matches!(get(values, "join"), Value::Bool(true)) { SharpPoints::Join } else { SharpPoints::Replace };
             let n = int(values, "points") as usize;
             handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), 12, 0).map_err(|e| fail(e.to_string()))
+        }
+        "extract_primitives" => {
+            let (_, _, id) = primitives_of(cloud, values).map_err(fail)?;
+            let mut out = cloud.clone();
+            let data = id.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let attr = crate::cloud::Attribute::from_le_bytes("primitive", crate::cloud::Scalar::I32, data)
+                .ok_or_else(|| fail("internal size error".into()))?;
+            out.set_attribute(attr).map_err(|e| fail(e.to_string()))?;
+            Ok(out)
+        }
+        "resample_creases" => {
+            let (norm, prims, id) = primitives_of(cloud, values).map_err(fail)?;
+            let spacing = float(values, "spacing") * 2.0 * norm.scale;
+            let mut pts: Vec<[f32; 3]> =
+                (0..cloud.len()).filter(|&i| id[i] < 0).map(|i| cloud.positions()[i]).collect();
+            for p in &prims {
+                pts.extend(p.sample(spacing).into_iter().map(|q| q.map(|c| c as f32)));
+            }
+            PointCloud::try_new(pts).map_err(|e| fail(e.to_string()))
         }
         other => Err(fail(format!("`{other}` is declared but has no implementation"))),
     }

@@ -81,3 +81,26 @@ fn voxel_subsampling_by_hand() {
     let values = resolve(&op, &[("points".into(), "3".into())]).unwrap();
     assert_eq!(run(&op, &values, &cloud).unwrap().len(), 3);
 }
+
+#[test]
+fn extract_and_resample_through_the_registry_match_sfcnet_extract() {
+    let d = tempfile::tempdir().unwrap();
+    let (cloud, json) = (d.path().join("p.ply"), d.path().join("p.json"));
+    let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
+    assert!(sf(&["filter", "-q", "extract_primitives", EXAMPLE, "-o", cloud.to_str().unwrap()]));
+    // The registry's spacing is 0.005 of the longest bounding-box side (about 80 mm here).
+    let (lo, hi) = read_cloud(std::path::Path::new(EXAMPLE), None).unwrap().bounds().unwrap();
+    let longest = (0..3).map(|a| (hi[a] - lo[a]) as f64).fold(0.0, f64::max);
+    let spacing = (0.005 * longest).to_string();
+    assert!(sf(&["extract", "-q", EXAMPLE, "--resample", &spacing, "-o", json.to_str().unwrap()]));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let ids = read_cloud(&cloud, None).unwrap().attribute("primitive").unwrap().to_f64();
+    let expect: Vec<f64> = v["assignment"].as_array().unwrap().iter().map(|a| a.as_f64().unwrap_or(-1.0)).collect();
+    assert_eq!(ids, expect);
+    let res = d.path().join("r.ply");
+    assert!(sf(&["filter", "-q", "resample_creases", EXAMPLE, "-o", res.to_str().unwrap()]));
+    let unassigned = expect.iter().filter(|&&a| a < 0.0).count();
+    let samples: usize =
+        v["primitives"].as_array().unwrap().iter().map(|p| p["samples"].as_array().unwrap().len()).sum();
+    assert_eq!(read_cloud(&res, None).unwrap().len(), unassigned + samples);
+}
