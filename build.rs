@@ -4,4 +4,11 @@
 fn main() {
     cxx_build::bridge("src/cxx_bridge.rs").std("c++17").compile("sfcnet-cxxbridge");
     println!("cargo:rerun-if-changed=src/cxx_bridge.rs");
+    // The shipped model is embedded when present (src/learned/mod.rs); a checkout without it
+    // still builds, and `LearnedDetector::embedded` then says so.
+    println!("cargo::rustc-check-cfg=cfg(sfcnet_embedded_model)");
+    println!("cargo:rerun-if-changed=models/sfcnet-dgcnn.sfm");
+    if std::path::Path::new("models/sfcnet-dgcnn.sfm").exists() {
+        println!("cargo:rustc-cfg=sfcnet_embedded_model");
+    }
 }

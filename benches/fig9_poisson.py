@@ -3,10 +3,12 @@
 cloud consolidated, Chamfer distance of each reconstruction to the true mesh.
 
 For each synthetic model: 10 000 area-uniform points with noise U(+-0.01) in the normalised frame
-(`sfcnet data label`), then four clouds, each given PCA normals of the noisy surface oriented
+(`sfcnet data label`), then five clouds, each given PCA normals of the noisy surface oriented
 over the whole cloud by `sfcnet consolidate` (the same normal pipeline for all):
   raw        the noisy points;
   classic    `sfcnet consolidate` on them (the classic detector does not move points);
+  learned    `sfcnet consolidate` with the learned detector: its sharp points moved by their
+             predicted displacement, replacing the originals;
   oracle     true sharp points moved by their true displacement (what a perfect displacement
              would give), replacing the originals;
   joined     the same consolidated points added to the raw ones (`consolidate --join`).
@@ -71,8 +73,9 @@ def main():
             raw = os.path.join(d, "raw.xyz")
             np.savetxt(raw, o3d.t.io.read_point_cloud(lab).point.positions.numpy())
             variants = (
-                ("raw", raw, ["--threshold", "1"]),  # nothing sharp: normals only
-                ("classic", raw, []),
+                ("raw", raw, ["--method", "classic", "--threshold", "1"]),  # nothing sharp: normals only
+                ("classic", raw, ["--method", "classic"]),
+                ("learned", raw, ["--method", "learned"]),
                 ("oracle", lab, []),  # its sharp and dx dy dz are used as they are
                 ("joined", lab, ["--join"]),
             )
@@ -82,7 +85,7 @@ def main():
                 rows[name].append(chamfer(poisson(out), truth))
     print(f"| cloud meshed by Open3D Poisson (depth 8) | Chamfer to the true mesh ×1e-2, mean over {len(objs)} models |")
     print("|---|---:|")
-    for name, label in (("raw", "raw noisy points (noise 0.01)"), ("classic", "classic detector, consolidated (no displacement)"), ("oracle", "true labels and true displacement, sharp points replaced"), ("joined", "true labels and true displacement, consolidated points added")):
+    for name, label in (("raw", "raw noisy points (noise 0.01)"), ("classic", "classic detector, consolidated (no displacement)"), ("learned", "learned detector, consolidated by its displacement"), ("oracle", "true labels and true displacement, sharp points replaced"), ("joined", "true labels and true displacement, consolidated points added")):
         print(f"| {label} | {100 * np.mean(rows[name]):.3f} |")
 
 

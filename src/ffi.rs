@@ -43,6 +43,10 @@ pub enum sfcnet_status {
 pub enum sfcnet_method {
     /// Covariance analysis (no model needed).
     SFCNET_METHOD_CLASSIC = 0,
+    /// The learned detector with the model embedded in the library; `threshold` is then a
+    /// probability in (0, 1), or negative for the model's own; `k` and the adaptive fields are
+    /// ignored.
+    SFCNET_METHOD_LEARNED = 1,
 }
 
 /// Detection parameters; fill with `sfcnet_params_default` first.
@@ -252,13 +256,30 @@ impl Input {
         } else {
             Threshold::Fixed(p.threshold)
         };
-        let detector = match p.method {
+        let detector: Box<dyn crate::detect::Detector> = match p.method {
             m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => {
-                ClassicDetector::new(ClassicParams { k: p.k as usize, threshold })
+                Box::new(ClassicDetector::new(ClassicParams { k: p.k as usize, threshold }))
             }
-            m => return fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("unknown method {m} (known: 0 = classic)")),
+            m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => {
+                let det = crate::learned::LearnedDetector::embedded()
+                    .or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))?;
+                if p.threshold < 0.0 {
+                    Box::new(det)
+                } else {
+                    Box::new(
+                        det.with_threshold(p.threshold)
+                            .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
+                    )
+                }
+            }
+            m => {
+                return fail(
+                    SFCNET_ERROR_INVALID_ARGUMENT,
+                    format!("unknown method {m} (known: 0 = classic, 1 = learned)"),
+                );
+            }
         };
-        detect_cloud(&self.points(), &detector).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
+        detect_cloud(&self.points(), detector.as_ref()).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
     }
 }
 

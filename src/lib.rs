@@ -31,6 +31,7 @@ pub mod extract;
 pub mod ffi;
 pub mod handoff;
 pub mod io;
+pub mod learned;
 pub mod mesh;
 pub mod metrics;
 pub mod neighbors;

@@ -179,18 +179,25 @@ pub struct OpSpec {
 fn detection_params() -> Vec<ParamSpec> {
     vec![
         ParamSpec {
+            name: "method",
+            human: "Detection method",
+            kind: ParamType::Enum(&["learned", "classic"]),
+            default: Value::Enum("learned".into()),
+            help: "learned: the embedded SFCNet model; classic: covariance analysis of k neighbours.",
+        },
+        ParamSpec {
             name: "k",
             human: "Neighbours per point",
             kind: ParamType::Int { min: 3, max: 1024 },
             default: Value::Int(crate::detect::classic::DEFAULT_K as i64),
-            help: "Neighbourhood size of the covariance analysis.",
+            help: "Neighbourhood size of the covariance analysis (classic method).",
         },
         ParamSpec {
             name: "threshold",
             human: "Sharpness threshold",
             kind: ParamType::Float { min: -1.0, max: 1.0 },
             default: Value::Float(-1.0),
-            help: "Fixed threshold on the sharpness score in [0,1]; negative selects the adaptive threshold.",
+            help: "Classic: fixed threshold on the sharpness score in [0,1], negative for the adaptive one. Learned: probability in (0,1), negative for the model's own.",
         },
     ]
 }
@@ -327,7 +334,7 @@ fn primitives_of(
     cloud: &PointCloud,
     values: &[(&'static str, Value)],
 ) -> Result<(Normalization, Vec<crate::extract::Primitive>, Vec<i32>), String> {
-    let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| e.to_string())?;
+    let f = detect_cloud(cloud.positions(), detector(values)?.as_ref()).map_err(|e| e.to_string())?;
     let norm = f.normalization;
     let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
     let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
@@ -391,10 +398,14 @@ fn float(values: &[(&'static str, Value)], name: &str) -> f64 {
     }
 }
 
-fn detector(values: &[(&'static str, Value)]) -> ClassicDetector {
+fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::Detector>, String> {
     let t = float(values, "threshold");
-    let threshold = if t < 0.0 { Threshold::default() } else { Threshold::Fixed(t as f32) };
-    ClassicDetector::new(ClassicParams { k: int(values, "k") as usize, threshold })
+    if matches!(get(values, "method"), Value::Enum(m) if m == "classic") {
+        let threshold = if t < 0.0 { Threshold::default() } else { Threshold::Fixed(t as f32) };
+        return Ok(Box::new(ClassicDetector::new(ClassicParams { k: int(values, "k") as usize, threshold })));
+    }
+    let det = crate::learned::LearnedDetector::embedded().map_err(|e| e.to_string())?;
+    if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
 }
 
 /// One centroid per occupied voxel of side `voxel · longest side`, in first-seen voxel order.
@@ -449,11 +460,13 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
             Ok(out)
         }
         "sharp_features" => {
-            let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| fail(e.to_string()))?;
+            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
+                .map_err(|e| fail(e.to_string()))?;
             crate::output::annotate(cloud, &f).map_err(|e| fail(e.to_string()))
         }
         "consolidate" => {
-            let f = detect_cloud(cloud.positions(), &detector(values)).map_err(|e| fail(e.to_string()))?;
+            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
+                .map_err(|e| fail(e.to_string()))?;
             let mode =
                 if matches!(get(values, "join"), Value::Bool(true)) { SharpPoints::Join } else { SharpPoints::Replace };
             let n = int(values, "points") as usize;

@@ -54,7 +54,11 @@ fn detect_writes_the_documented_ply() {
     }
     assert_eq!(read_cloud(&cons, None).unwrap().len(), input.len());
     // A fixed threshold of 1 marks nothing sharp (the score never exceeds 1).
-    let st = sfcnet().args(["detect", EXAMPLE, "--threshold", "1", "-q", "-o"]).arg(&out).status().unwrap();
+    let st = sfcnet()
+        .args(["detect", EXAMPLE, "--method", "classic", "--threshold", "1", "-q", "-o"])
+        .arg(&out)
+        .status()
+        .unwrap();
     assert!(st.success());
     assert!(read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64().iter().all(|&s| s == 0.0));
 }
@@ -97,7 +101,7 @@ fn info_and_errors() {
     let o = sfcnet().args(["detect", "/nonexistent.ply", "-o", "/tmp/x.ply"]).output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("error: /nonexistent.ply"));
-    let o = sfcnet().args(["detect", EXAMPLE, "--k", "1", "-o", "/tmp/x.ply"]).output().unwrap();
+    let o = sfcnet().args(["detect", EXAMPLE, "--method", "classic", "--k", "1", "-o", "/tmp/x.ply"]).output().unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("invalid parameter k"));
 }
@@ -152,17 +156,21 @@ fn data_label_in_both_frames() {
 fn eval_prints_the_table_with_reference_rows_and_json() {
     let d = tempfile::tempdir().unwrap();
     let json = d.path().join("r.json");
-    let o = sfcnet().args(["eval", "-q", "--data", ABC, "--points", "3000", "--json"]).arg(&json).output().unwrap();
+    let o = sfcnet()
+        .args(["eval", "-q", "--data", ABC, "--points", "3000", "--method", "learned,classic", "--json"])
+        .arg(&json)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8(o.stdout).unwrap();
-    assert!(text.contains("3 models") && text.contains("| classic |"), "{text}");
+    assert!(text.contains("3 models") && text.contains("| learned |") && text.contains("| classic |"), "{text}");
     assert!(text.contains("| true labels, no displacement | 100.00 | 100.00 | 100.00 | 100.00 | 100.00 |"));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let rows = v["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 3);
+    assert_eq!(rows.len(), 4);
     // True displacement puts every true sharp point on its curve: PtF is zero up to f32 rounding.
-    assert!(rows[2]["ptf"].as_f64().unwrap() < 1e-5);
-    assert!(rows[1]["ptf"].as_f64().unwrap() > 0.005, "without displacement the points stay off the curves");
+    assert!(rows[3]["ptf"].as_f64().unwrap() < 1e-5);
+    assert!(rows[2]["ptf"].as_f64().unwrap() > 0.005, "without displacement the points stay off the curves");
     assert_eq!(rows[0]["shapes"].as_array().unwrap().len(), 3);
 }
 
@@ -254,4 +262,26 @@ fn render_draws_sharp_points_red() {
     assert!(red > 100 && grey > 1000, "red {red}, grey {grey}");
     let bad = sfcnet().args(["render", "-q", EXAMPLE, "--view", "under", "-o"]).arg(&out).output().unwrap();
     assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown view `under`"));
+}
+
+#[test]
+fn learned_model_errors_name_the_problem() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o.ply");
+    let run = |extra: &[&str]| {
+        let o = sfcnet().args(["detect", EXAMPLE, "-q", "-o"]).arg(&out).args(extra).output().unwrap();
+        assert!(!o.status.success(), "{extra:?} should fail");
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let e = run(&["--model", "/nonexistent/model.sfm"]);
+    assert!(e.contains("/nonexistent/model.sfm"), "{e}");
+    let junk = d.path().join("junk.sfm");
+    std::fs::write(&junk, b"not a model at all").unwrap();
+    let e = run(&["--model", junk.to_str().unwrap()]);
+    assert!(e.contains("not an sfcnet model"), "{e}");
+    let e = run(&["--threshold", "1.5"]);
+    assert!(e.contains("threshold"), "{e}");
+    let e = run(&["--backend", "cuda"]);
+    assert!(e.contains("unknown backend"), "{e}");
+    assert!(!out.exists(), "nothing is written on error");
 }

@@ -1,5 +1,5 @@
 //! The Figure-9 pipeline (benches/fig9_poisson.py) runs end to end with Open3D from PyPI
-//! (installed by scripts/test.sh) on two synthetic models, and reports four finite distances.
+//! (installed by scripts/test.sh) on two synthetic models, and reports five finite distances.
 
 use std::process::Command;
 
@@ -24,7 +24,7 @@ fn figure9_pipeline_runs_with_open3d() {
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
     let values: Vec<f64> = text.lines().skip(2).filter_map(|l| l.rsplit('|').nth(1)?.trim().parse().ok()).collect();
-    assert_eq!(values.len(), 4, "{text}");
+    assert_eq!(values.len(), 5, "{text}");
     // Poisson meshes of 10k-point clouds of unit-scale parts stay within a few 1e-2 of the truth.
     assert!(values.iter().all(|v| v.is_finite() && *v > 0.0 && *v < 5.0), "{text}");
 }

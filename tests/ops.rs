@@ -29,14 +29,17 @@ fn bad_names_types_and_ranges_are_explained() {
     assert!(e.contains("unknown operation `smooth`") && e.contains("sharp_features"), "{e}");
     let op = find("sharp_features").unwrap();
     let e = resolve(&op, &[("kk".into(), "3".into())]).unwrap_err().to_string();
-    assert!(e.contains("no parameter `kk`") && e.contains("k, threshold"), "{e}");
+    assert!(e.contains("no parameter `kk`") && e.contains("method, k, threshold"), "{e}");
     assert!(matches!(resolve(&op, &[("k".into(), "two".into())]), Err(OpError::BadValue { .. })));
     let e = resolve(&op, &[("k".into(), "2".into())]).unwrap_err().to_string();
     assert!(e.contains("2 is outside [3, 1024]"), "{e}");
     let e = resolve(&op, &[("threshold".into(), "NaN".into())]).unwrap_err().to_string();
     assert!(e.contains("outside"), "{e}");
     let values = resolve(&op, &[("k".into(), "16".into())]).unwrap();
-    assert_eq!(values, vec![("k", Value::Int(16)), ("threshold", Value::Float(-1.0))]);
+    assert_eq!(
+        values,
+        vec![("method", Value::Enum("learned".into())), ("k", Value::Int(16)), ("threshold", Value::Float(-1.0))]
+    );
     // A refused call writes nothing.
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o.ply");
@@ -54,15 +57,30 @@ fn filter_gives_the_same_cloud_as_detect() {
     let d = tempfile::tempdir().unwrap();
     let (a, b) = (d.path().join("a.ply"), d.path().join("b.ply"));
     let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
-    assert!(sf(&["detect", "-q", EXAMPLE, "--k", "16", "-o", a.to_str().unwrap()]));
-    assert!(sf(&["filter", "-q", "sharp_features", EXAMPLE, "--param", "k=16", "-o", b.to_str().unwrap()]));
-    assert_eq!(read_cloud(&a, None).unwrap(), read_cloud(&b, None).unwrap());
+    assert!(sf(&["detect", "-q", EXAMPLE, "--method", "classic", "--k", "16", "-o", a.to_str().unwrap()]));
+    assert!(sf(&[
+        "filter",
+        "-q",
+        "sharp_features",
+        EXAMPLE,
+        "--param",
+        "method=classic",
+        "--param",
+        "k=16",
+        "-o",
+        b.to_str().unwrap()
+    ]));
+    assert!(read_cloud(&a, None).unwrap() == read_cloud(&b, None).unwrap(), "classic: detect and filter differ");
+    // The default (learned) method too.
+    assert!(sf(&["detect", "-q", EXAMPLE, "-o", a.to_str().unwrap()]));
+    assert!(sf(&["filter", "-q", "sharp_features", EXAMPLE, "-o", b.to_str().unwrap()]));
+    assert!(read_cloud(&a, None).unwrap() == read_cloud(&b, None).unwrap(), "learned: detect and filter differ");
     // And consolidate through the registry equals the library's hand-off.
     let c = d.path().join("c.ply");
     let e = d.path().join("e.ply");
     assert!(sf(&["consolidate", "-q", EXAMPLE, "--points", "2000", "-o", c.to_str().unwrap()]));
     assert!(sf(&["filter", "-q", "consolidate", EXAMPLE, "--param", "points=2000", "-o", e.to_str().unwrap()]));
-    assert_eq!(read_cloud(&c, None).unwrap(), read_cloud(&e, None).unwrap());
+    assert!(read_cloud(&c, None).unwrap() == read_cloud(&e, None).unwrap(), "consolidate and filter differ");
 }
 
 #[test]

@@ -46,6 +46,12 @@ typedef enum sfcnet_method {
    Covariance analysis (no model needed).
    */
   SFCNET_METHOD_CLASSIC = 0,
+  /*
+   The learned detector with the model embedded in the library; `threshold` is then a
+   probability in (0, 1), or negative for the model's own; `k` and the adaptive fields are
+   ignored.
+   */
+  SFCNET_METHOD_LEARNED = 1,
 } sfcnet_method;
 
 /*

@@ -29,7 +29,7 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
     (t[t.len() / 2], peak as f64 / (1024.0 * 1024.0))
 }
 
-pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> {
+pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>, quiet: bool) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
     let pb = sfcnet::progress::bar((sizes.len() * 2 + 10) as u64, "bench", quiet);
@@ -79,6 +79,40 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
         });
         pb.inc(1);
     }
+    let learned = learned_detector()?;
+    let mut learned_10k = None;
+    for (cloud, &n) in clouds.iter().zip(&sizes) {
+        let r = if n >= 1_000_000 { repeat.min(3) } else { repeat };
+        let (t, m) = time(r, || {
+            sfcnet::detect::detect_cloud(cloud, &learned).expect("bench learned");
+        });
+        if n == 10_000 {
+            learned_10k = Some(t);
+        }
+        rows.push(Row {
+            what: "learned detector, embedded model (detect + consolidate)".into(),
+            n,
+            median_ms: t,
+            extra_mib: m,
+        });
+        pb.inc(1);
+    }
+    rows.extend(edgeconv_rows(repeat));
+    rows.push(training_row(repeat)?);
+    let mut vcm_10k = None;
+    if let Some(bin) = vcm_bin {
+        let vcm = crate::vcm::VcmDetector { bin, offset: 0.15, convolution: 0.04, threshold: 0.09 };
+        let (t, m) = time(repeat.min(3), || {
+            sfcnet::detect::detect_cloud(&clouds[0], &vcm).expect("bench vcm");
+        });
+        vcm_10k = Some(t);
+        rows.push(Row {
+            what: "CGAL VCM (R 0.15, r 0.04; separate process, text I/O)".into(),
+            n: 10_000,
+            median_ms: t,
+            extra_mib: m,
+        });
+    }
     rows.push(oracle_row(repeat));
     rows.push(eval_row(repeat)?);
     for n in [1_000usize, 10_000, 100_000] {
@@ -93,7 +127,87 @@ pub fn run(max_points: usize, repeat: usize, quiet: bool) -> Result<(), String> 
     for r in rows {
         println!("| {} | {} | {:.1} | {:.0} |", r.what, r.n, r.median_ms, r.extra_mib);
     }
+    if let (Some(l), Some(v)) = (learned_10k, vcm_10k) {
+        println!("\nlearned / CGAL VCM at 10k points: {:.1} ms / {:.1} ms = {:.3}", l, v, l / v);
+    }
     Ok(())
+}
+
+/// The embedded model, or (in a build without one) an untrained network of the default
+/// configuration, which costs the same.
+fn learned_detector() -> Result<sfcnet::learned::LearnedDetector, String> {
+    use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
+    if let Ok(d) = LearnedDetector::embedded() {
+        return Ok(d);
+    }
+    let cfg = ModelConfig::new(Backbone::Dgcnn);
+    let dev = burn::tensor::Device::flex();
+    let net = SfcNet::new(false, &cfg.widths, 1, &dev);
+    Ok(LearnedDetector::new(net, ModelMeta { config: cfg, threshold: 0.5, training: serde_json::Value::Null }, dev))
+}
+
+/// One EdgeConv layer (64 → 64 channels, k = 16) on 8000 points: factorised against edge by
+/// edge, the design choice of `sfcnet::learned::network`.
+fn edgeconv_rows(repeat: usize) -> Vec<Row> {
+    use rand::{RngExt, SeedableRng};
+    use sfcnet::learned::input::{index_tensor, positions_tensor};
+    use sfcnet::learned::network::EdgeConv;
+    let dev = burn::tensor::Device::flex();
+    let (m, c, k) = (8000usize, 64usize, 16usize);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let pts: Vec<[f32; 3]> = (0..m).map(|_| [rng.random(), rng.random(), rng.random()]).collect();
+    let idx = NeighborIndex::new(&pts).expect("bench index").knn_all(k).expect("bench knn").indices;
+    let f: Vec<f32> = (0..m * c).map(|_| rng.random::<f32>() - 0.5).collect();
+    let layer = EdgeConv::new(c, c, &mut rng, &dev);
+    let feat = burn::tensor::Tensor::<2>::from_data(burn::tensor::TensorData::new(f, [m, c]), &dev);
+    let mut rows = Vec::new();
+    for (name, naive) in [
+        ("EdgeConv 64→64, k=16: factorised (A_i + max_j B_j)", false),
+        ("EdgeConv 64→64, k=16: edge by edge (baseline)", true),
+    ] {
+        let (t, mem) = time(repeat, || {
+            let x = positions_tensor(&pts, &dev);
+            let g = index_tensor(&idx, &dev);
+            let y = if naive {
+                layer.forward_naive(Some(feat.clone()), x, g, k)
+            } else {
+                layer.forward(Some(feat.clone()), x, g, k)
+            };
+            let _ = sfcnet::learned::input::to_vec(y).expect("bench readback");
+        });
+        rows.push(Row { what: name.into(), n: m, median_ms: t, extra_mib: mem });
+    }
+    rows
+}
+
+/// One training step (forward, backward, Adam) on a cloud drawn as training draws it.
+fn training_row(repeat: usize) -> Result<Row, String> {
+    use sfcnet::learned::train::{TrainConfig, draw_cloud, training_step};
+    use sfcnet::learned::{Backbone, ModelConfig, SfcNet};
+    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(1, 0), &Default::default());
+    let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
+    sfcnet::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
+    let gt =
+        sfcnet::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).map_err(|e| e.to_string())?;
+    let (gt, _) = gt.normalized().map_err(|e| e.to_string())?;
+    let cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
+    let mut c = cfg.clone();
+    c.points = (10_000, 10_000);
+    let (pts, lab) = draw_cloud(&gt.mesh, gt.curves.clone(), &c, 3);
+    let ad = burn::tensor::Device::flex().autodiff();
+    let mut net = Some(SfcNet::new(false, &cfg.model.widths, 1, &ad));
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let (t, m) = time(repeat, || {
+        let n = net.take().expect("bench net");
+        let (n, _, _, _) = training_step(n, &mut optim, &c, (&pts, &lab), (0, 1), 1e-3, &ad).expect("bench step");
+        net = Some(n);
+    });
+    Ok(Row {
+        what: "training step (forward + backward + Adam), one cloud".into(),
+        n: pts.len(),
+        median_ms: t,
+        extra_mib: m,
+    })
 }
 
 /// The oracle on 10k points and 100 curves of all four types (the sizing).

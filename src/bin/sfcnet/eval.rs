@@ -3,19 +3,21 @@
 use std::path::PathBuf;
 
 use clap::Args;
-use sfcnet::detect::{Detector, Threshold};
+use sfcnet::detect::Detector;
 use sfcnet::eval::{EvalParams, evaluate};
 
-use crate::Method;
+use crate::{Method, ModelArgs};
 
 #[derive(Args)]
 pub struct EvalArgs {
     /// Folder of models (NAME.obj + NAME_features.yml, or ABC's own names).
     #[arg(long)]
     data: PathBuf,
-    /// Detection method.
-    #[arg(long, value_enum, default_value = "classic")]
-    method: Method,
+    /// Detection methods, comma-separated (one table row each; extraction uses the first).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "learned")]
+    method: Vec<Method>,
+    #[command(flatten)]
+    model: ModelArgs,
     /// Uniform noise half-width (normalised units).
     #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_NOISE)]
     noise: f32,
@@ -46,8 +48,8 @@ pub struct EvalArgs {
 }
 
 pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
-    let threshold = a.threshold.map_or(Threshold::default(), Threshold::Fixed);
-    let det = a.method.detector(a.k, threshold);
+    let dets: Vec<Box<dyn Detector>> =
+        a.method.iter().map(|m| m.detector(a.k, a.threshold, &a.model)).collect::<Result<_, _>>()?;
     let params = EvalParams {
         points: a.points,
         noise: a.noise,
@@ -57,7 +59,7 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     };
     let n = sfcnet::abc::find_models(&a.data).map(|m| m.len()).unwrap_or(0);
     let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
-    let detectors: [&dyn Detector; 1] = [&det];
+    let detectors: Vec<&dyn Detector> = dets.iter().map(|d| d.as_ref()).collect();
     let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     println!(

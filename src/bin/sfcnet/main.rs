@@ -8,6 +8,8 @@ mod eval;
 mod extract;
 mod filters;
 mod render;
+mod train;
+mod vcm;
 
 #[global_allocator]
 static ALLOCATOR: alloc::Counting = alloc::Counting;
@@ -16,8 +18,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use sfcnet::detect::{ClassicDetector, ClassicParams, Threshold, detect_cloud};
+use sfcnet::detect::{ClassicDetector, ClassicParams, Detector, Threshold, detect_cloud};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
+use sfcnet::learned::LearnedDetector;
 
 #[derive(Parser)]
 #[command(
@@ -39,28 +42,53 @@ struct Cli {
 
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum Method {
+    /// The trained network (SFCNet); the embedded model unless --model names another.
+    Learned,
     /// Covariance analysis of k-nearest neighbourhoods (no trained model needed).
     Classic,
+    /// CGAL's Voronoi covariance measure feature edges, through the harness in
+    /// benches/cgal_vcm (an outside peer for evaluation; needs --vcm-bin).
+    Vcm,
+}
+
+/// Options of the learned method.
+#[derive(clap::Args, Clone)]
+pub(crate) struct ModelArgs {
+    /// Model file for --method learned (default: the model embedded in this build).
+    #[arg(long)]
+    model: Option<PathBuf>,
+    /// Tensor backend of the learned method (flex; ndarray in builds with that feature).
+    #[arg(long, default_value = "flex")]
+    backend: String,
+    /// The CGAL VCM harness for --method vcm (built from benches/cgal_vcm).
+    #[arg(long)]
+    vcm_bin: Option<PathBuf>,
+    /// VCM offset radius R, convolution radius r and edge threshold (normalised units).
+    #[arg(long, value_delimiter = ',', num_args = 3, default_values_t = [0.15, 0.04, 0.09])]
+    vcm_params: Vec<f64>,
 }
 
 /// Detection options shared by the commands that detect before they work.
 #[derive(clap::Args)]
 pub(crate) struct DetectionArgs {
     /// Detection method (when INPUT has no `sharp` property).
-    #[arg(long, value_enum, default_value = "classic")]
+    #[arg(long, value_enum, default_value = "learned")]
     method: Method,
     /// Neighbours per point for the classic detector.
     #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
     k: usize,
-    /// Fixed detection threshold (adaptive when absent).
+    /// Fixed threshold: on the classic score (adaptive when absent), or on the learned
+    /// probability (the model's own when absent).
     #[arg(long)]
     threshold: Option<f32>,
+    #[command(flatten)]
+    model: ModelArgs,
 }
 
 impl DetectionArgs {
     /// See [`features_of`].
     pub(crate) fn features(&self, cloud: &sfcnet::PointCloud) -> Result<sfcnet::detect::Features, String> {
-        features_of(cloud, self.method, self.k, self.threshold)
+        features_of(cloud, || self.method.detector(self.k, self.threshold, &self.model))
     }
 }
 
@@ -69,9 +97,7 @@ impl DetectionArgs {
 /// computed.
 fn features_of(
     cloud: &sfcnet::PointCloud,
-    method: Method,
-    k: usize,
-    threshold: Option<f32>,
+    detector: impl FnOnce() -> Result<Box<dyn Detector>, String>,
 ) -> Result<sfcnet::detect::Features, String> {
     let norm = sfcnet::Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
     if let Some(sharp) = cloud.attribute("sharp") {
@@ -92,15 +118,41 @@ fn features_of(
         let consolidated = sfcnet::consolidate::consolidate(cloud.positions(), &detection);
         return Ok(sfcnet::detect::Features { detection, consolidated, normalization: norm });
     }
-    let threshold = threshold.map_or(Threshold::default(), Threshold::Fixed);
-    detect_cloud(cloud.positions(), &method.detector(k, threshold)).map_err(|e| e.to_string())
+    detect_cloud(cloud.positions(), detector()?.as_ref()).map_err(|e| e.to_string())
 }
 
 impl Method {
-    /// The detector this method names.
-    pub(crate) fn detector(self, k: usize, threshold: Threshold) -> ClassicDetector {
+    /// The detector this method names: `k` and `threshold` as documented on [`DetectionArgs`].
+    pub(crate) fn detector(
+        self,
+        k: usize,
+        threshold: Option<f32>,
+        model: &ModelArgs,
+    ) -> Result<Box<dyn Detector>, String> {
         match self {
-            Method::Classic => ClassicDetector::new(ClassicParams { k, threshold }),
+            Method::Classic => {
+                let threshold = threshold.map_or(Threshold::default(), Threshold::Fixed);
+                Ok(Box::new(ClassicDetector::new(ClassicParams { k, threshold })))
+            }
+            Method::Vcm => {
+                let bin = model.vcm_bin.clone().ok_or("--method vcm needs --vcm-bin (build benches/cgal_vcm)")?;
+                let p = &model.vcm_params;
+                Ok(Box::new(vcm::VcmDetector { bin, offset: p[0], convolution: p[1], threshold: p[2] }))
+            }
+            Method::Learned => {
+                let dev = sfcnet::learned::device(&model.backend).map_err(|e| e.to_string())?;
+                let det = match &model.model {
+                    Some(p) => LearnedDetector::from_file(p, dev),
+                    None => LearnedDetector::embedded_on(dev),
+                }
+                .map_err(|e| e.to_string())?;
+                match threshold {
+                    Some(t) => {
+                        det.with_threshold(t).map(|d| Box::new(d) as Box<dyn Detector>).map_err(|e| e.to_string())
+                    }
+                    None => Ok(Box::new(det)),
+                }
+            }
         }
     }
 }
@@ -137,15 +189,8 @@ enum Command {
         /// Output cloud (.ply recommended; .pcd keeps an organised input's grid).
         #[arg(short, long)]
         output: PathBuf,
-        /// Detection method.
-        #[arg(long, value_enum, default_value = "classic")]
-        method: Method,
-        /// Fixed sharpness threshold in [0,1]; without it an adaptive threshold is used.
-        #[arg(long)]
-        threshold: Option<f32>,
-        /// Neighbours per point for covariance analysis.
-        #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
-        k: usize,
+        #[command(flatten)]
+        detection: DetectionArgs,
         /// Also write the consolidated cloud (every point, sharp ones moved onto their crease).
         #[arg(long)]
         consolidated: Option<PathBuf>,
@@ -185,6 +230,8 @@ enum Command {
     Extract(extract::ExtractArgs),
     /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
     Eval(eval::EvalArgs),
+    /// Train a learned model (SFCNet) with the point-to-feature oracle.
+    Train(train::TrainArgs),
     /// Time file I/O, kNN, the classic detector and the oracle; prints a table of medians.
     Bench {
         /// Largest cloud size to time (the table uses 10k, 100k and 1M up to this).
@@ -193,6 +240,9 @@ enum Command {
         /// Repetitions per measurement (the median is reported).
         #[arg(long, default_value_t = 5)]
         repeat: usize,
+        /// Also time CGAL's VCM through this harness (built from benches/cgal_vcm).
+        #[arg(long)]
+        vcm_bin: Option<PathBuf>,
     },
 }
 
@@ -201,16 +251,12 @@ fn run(cli: Cli) -> Result<(), String> {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("--threads: {e}"))?;
     }
     match cli.command {
-        Command::Detect { input, output, method, threshold, k, consolidated, input_format, output_format, ascii } => {
+        Command::Detect { input, output, detection, consolidated, input_format, output_format, ascii } => {
             let cloud = read_cloud(&input, input_format.map(Into::into)).map_err(|e| e.to_string())?;
-            let threshold = match threshold {
-                Some(t) => Threshold::Fixed(t),
-                None => Threshold::default(),
-            };
-            let detector = method.detector(k, threshold);
+            let detector = detection.method.detector(detection.k, detection.threshold, &detection.model)?;
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);
             let features =
-                detect_cloud(cloud.positions(), &detector).map_err(|e| format!("{}: {e}", input.display()))?;
+                detect_cloud(cloud.positions(), detector.as_ref()).map_err(|e| format!("{}: {e}", input.display()))?;
             spin.finish_and_clear();
             let opts = WriteOptions { ascii, big_endian: false };
             let out_fmt = output_format.map(Into::into);
@@ -254,9 +300,10 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Extract(args) => extract::run(args, cli.quiet),
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Render(args) => render::run(args, cli.quiet),
+        Command::Train(args) => train::run(args, cli.quiet),
         Command::Filters => filters::list(),
         Command::Filter(args) => filters::run_filter(args, cli.quiet),
-        Command::Bench { max_points, repeat } => bench::run(max_points, repeat.max(1), cli.quiet),
+        Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),
     }
 }
 

@@ -1,0 +1,12 @@
+# The CGAL VCM harness used by `sfcnet eval --method vcm` (see README, "Evaluation").
+cmake_minimum_required(VERSION 3.16)
+project(sfcnet_vcm CXX)
+set(CMAKE_CXX_STANDARD 17)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+find_package(CGAL REQUIRED)
+find_package(Eigen3 3.1 REQUIRED)
+include(CGAL_Eigen3_support)
+add_executable(sfcnet_vcm vcm.cpp)
+target_link_libraries(sfcnet_vcm PRIVATE CGAL::CGAL CGAL::Eigen3_support)

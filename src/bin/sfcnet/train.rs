@@ -1,0 +1,150 @@
+//! `sfcnet train`: trains a learned model with the point-to-feature oracle (see
+//! `sfcnet::learned::train`), with a progress bar, a CSV log, a PNG plot and checkpoints.
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+use sfcnet::learned::train::{TrainConfig, TrainRun, train};
+use sfcnet::learned::{Backbone, ModelConfig, device};
+
+#[derive(Clone, Copy, ValueEnum)]
+pub enum BackboneArg {
+    /// Factorised EdgeConv layers on the subsample's kNN graph (the default model).
+    Dgcnn,
+    /// A PointNet over each subsample point's local patch.
+    Pcpnet,
+}
+
+#[derive(Args)]
+pub struct TrainArgs {
+    /// Training models (ABC format: NAME.obj + NAME_features.yml).
+    #[arg(long)]
+    data: PathBuf,
+    /// Validation models, scored after every epoch (the best epoch is kept).
+    #[arg(long)]
+    val: PathBuf,
+    /// Backbone.
+    #[arg(long, value_enum, default_value = "dgcnn")]
+    backbone: BackboneArg,
+    /// Output model file; OUT.ckpt/, OUT.csv and OUT.png are written next to it.
+    #[arg(long, short)]
+    out: PathBuf,
+    /// Continue from OUT.ckpt/ (its configuration wins over the options given now).
+    #[arg(long)]
+    resume: bool,
+    /// Epochs.
+    #[arg(long, default_value_t = 12)]
+    epochs: usize,
+    /// Epochs of the classification-heavy first phase.
+    #[arg(long, default_value_t = 4)]
+    phase1_epochs: usize,
+    /// Peak learning rate (Adam; warm-up then cosine decay).
+    #[arg(long, default_value_t = 2e-3)]
+    lr: f64,
+    /// Seed of everything random.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Use only the first N training models.
+    #[arg(long)]
+    max_models: Option<usize>,
+    /// Validation models used per epoch.
+    #[arg(long, default_value_t = 40)]
+    val_models: usize,
+    /// Largest per-cloud noise half-width (drawn uniformly from [0, this]).
+    #[arg(long, default_value_t = 0.02)]
+    noise_max: f32,
+    /// Label threshold of the oracle (normalised units).
+    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_DMAX)]
+    dmax: f32,
+    /// Ablation: label every model once instead of fresh noise and labels every epoch.
+    #[arg(long)]
+    no_oracle: bool,
+    /// Ablation: do not train the displacement head.
+    #[arg(long)]
+    no_displacement: bool,
+    /// Rotate PCPNet patches into their principal frame.
+    #[arg(long)]
+    pca_align: bool,
+    /// Stop cleanly (after a checkpoint) once this many steps are done; --resume continues.
+    #[arg(long)]
+    max_steps: Option<usize>,
+    /// Tensor backend (flex; ndarray when built with --features ndarray).
+    #[arg(long, default_value = "flex")]
+    backend: String,
+}
+
+pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
+    let backbone = match a.backbone {
+        BackboneArg::Dgcnn => Backbone::Dgcnn,
+        BackboneArg::Pcpnet => Backbone::PcpNet,
+    };
+    let mut model = ModelConfig::new(backbone);
+    model.pca_align = a.pca_align;
+    let mut cfg = TrainConfig::new(model);
+    cfg.epochs = a.epochs;
+    cfg.schedule.phase1_epochs = a.phase1_epochs;
+    cfg.lr = a.lr;
+    cfg.lr_min = a.lr / 100.0;
+    cfg.seed = a.seed;
+    cfg.max_models = a.max_models;
+    cfg.val_models = a.val_models;
+    cfg.noise_max = a.noise_max;
+    cfg.d_max = a.dmax;
+    cfg.oracle = !a.no_oracle;
+    cfg.displacement = !a.no_displacement;
+    let dev = device(&a.backend).map_err(|e| e.to_string())?;
+    let pb = sfcnet::progress::bar(0, "training", quiet);
+    let started = std::time::Instant::now();
+    let run = TrainRun {
+        data: a.data.clone(),
+        val: a.val.clone(),
+        out: a.out.clone(),
+        resume: a.resume,
+        stop_after: a.max_steps,
+    };
+    let log = train(
+        &run,
+        &cfg,
+        &dev,
+        |s, total, loss| {
+            pb.set_length(total as u64);
+            pb.set_position(s as u64);
+            pb.set_message(format!("loss {loss:.4}"));
+        },
+        |r| {
+            if !quiet {
+                pb.suspend(|| {
+                    eprintln!(
+                        "epoch {:>3}  loss {:.4} (bce {:.4}, mse {:.4})  val F1 {:.4} (best {:.4} at {:.1})  PtF {:.4}  Chamfer {:.4}  {:.0} s  [{:.0} s total]",
+                        r.epoch,
+                        r.loss,
+                        r.bce,
+                        r.mse,
+                        r.val_f1,
+                        r.val_f1_best,
+                        r.threshold,
+                        r.val_ptf,
+                        r.val_chamfer,
+                        r.seconds,
+                        started.elapsed().as_secs_f64()
+                    )
+                })
+            }
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    if !quiet {
+        let best = log.iter().max_by(|a, b| a.val_f1_best.total_cmp(&b.val_f1_best));
+        if let Some(b) = best {
+            println!(
+                "best epoch {}: validation F1 {:.4} at threshold {:.1}; model written to {}",
+                b.epoch,
+                b.val_f1_best,
+                b.threshold,
+                a.out.display()
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,183 @@
+//! The network's input, built on the host: a canonical-density subsample of the cloud, its
+//! k-nearest graphs from the foundation's k-d tree, and the query graph that ties every original
+//! point to the subsample.
+//!
+//! Why a canonical subsample: a kNN graph on the raw cloud shrinks with sampling density, so the
+//! same part scanned at 10k and at 1M points would look different to the network. The layers
+//! therefore run on one point per occupied voxel of side [`super::ModelConfig::voxel`] (in the
+//! normalised frame), whatever the input density; every original point is then answered by a
+//! final query layer over its nearest subsample points. The representative of a voxel is the
+//! point with the smallest hash of its coordinates' bits — a uniform, seed-free, order-free
+//! choice (the point nearest the voxel centre would bias dense noisy clouds towards smaller
+//! noise, unlike the sparse training clouds).
+
+use std::collections::HashMap;
+
+use super::LearnedError;
+use crate::neighbors::NeighborIndex;
+
+/// One point per occupied voxel of side `voxel`: indices into `points`, in ascending order.
+///
+/// # Errors
+/// A non-positive voxel side.
+pub fn voxel_subsample(points: &[[f32; 3]], voxel: f32) -> Result<Vec<usize>, LearnedError> {
+    if !(voxel.is_finite() && voxel > 0.0) {
+        return Err(LearnedError::Config(format!("voxel side {voxel} must be positive")));
+    }
+    let mut best: HashMap<[i32; 3], (u64, usize)> = HashMap::with_capacity(points.len() / 2 + 1);
+    for (i, p) in points.iter().enumerate() {
+        let key = p.map(|c| (c / voxel).floor() as i32);
+        let h = point_hash(p);
+        best.entry(key)
+            .and_modify(|e| {
+                if (h, i) < *e {
+                    *e = (h, i)
+                }
+            })
+            .or_insert((h, i));
+    }
+    let mut out: Vec<usize> = best.into_values().map(|(_, i)| i).collect();
+    out.sort_unstable();
+    Ok(out)
+}
+
+/// A 64-bit mix (splitmix64 finaliser) of a point's coordinate bits.
+fn point_hash(p: &[f32; 3]) -> u64 {
+    let mut x = (p[0].to_bits() as u64) ^ ((p[1].to_bits() as u64) << 21) ^ ((p[2].to_bits() as u64) << 42);
+    x ^= (p[2].to_bits() as u64) >> 22;
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d049bb133111eb);
+    x ^ (x >> 31)
+}
+
+/// A fixed-`k` graph stored flat: row `i` holds `k` indices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Graph {
+    /// Entries per row.
+    pub k: usize,
+    /// `k` indices per row.
+    pub idx: Vec<u32>,
+}
+
+impl Graph {
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[u32] {
+        &self.idx[i * self.k..(i + 1) * self.k]
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.idx.len().checked_div(self.k).unwrap_or(0)
+    }
+
+    /// kNN graph of `queries` into `index`; when the index holds fewer than `k` points, rows are
+    /// padded with their nearest point so that every row has `k` entries (a repeated neighbour
+    /// changes neither a max nor a min).
+    pub fn knn(index: &NeighborIndex, queries: &[[f32; 3]], k: usize) -> Result<Graph, LearnedError> {
+        let rows = index.map_knn(queries, k, |_, nb| {
+            let mut r: Vec<u32> = nb.iter().map(|h| h.0).collect();
+            let first = r[0];
+            r.resize(k, first);
+            r
+        })?;
+        Ok(Graph { k, idx: rows.concat() })
+    }
+
+    /// The rows of `keep` (indices into this graph's rows), with neighbour indices renumbered by
+    /// `remap`; a neighbour that is not kept is replaced by the row's own point. This is exact
+    /// for every row whose neighbours are all kept, which is what the halo guarantees.
+    pub fn restrict(&self, keep: &[usize], remap: &HashMap<u32, u32>) -> Graph {
+        let mut idx = Vec::with_capacity(keep.len() * self.k);
+        for (new_i, &i) in keep.iter().enumerate() {
+            for &j in self.row(i) {
+                idx.push(*remap.get(&j).unwrap_or(&(new_i as u32)));
+            }
+        }
+        Graph { k: self.k, idx }
+    }
+}
+
+/// Marks the rows of `graph` reachable from `seeds` in one hop (seeds included).
+pub fn expand(graph: &Graph, seeds: &[bool]) -> Vec<bool> {
+    let mut out = seeds.to_vec();
+    for (i, &s) in seeds.iter().enumerate() {
+        if s {
+            for &j in graph.row(i) {
+                out[j as usize] = true;
+            }
+        }
+    }
+    out
+}
+
+/// Splits `points` into spatial tiles of at most about `max_points` points each, by recursive
+/// median cuts along the longest side (a k-d partition); returns the index lists.
+pub fn tiles(points: &[[f32; 3]], max_points: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    let mut stack = vec![(0..points.len()).collect::<Vec<usize>>()];
+    let max_points = max_points.max(1);
+    while let Some(mut ids) = stack.pop() {
+        if ids.len() <= max_points {
+            if !ids.is_empty() {
+                out.push(ids);
+            }
+            continue;
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for &i in &ids {
+            for a in 0..3 {
+                lo[a] = lo[a].min(points[i][a]);
+                hi[a] = hi[a].max(points[i][a]);
+            }
+        }
+        let axis = (0..3).max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b]))).unwrap_or(0);
+        ids.sort_by(|&a, &b| points[a][axis].total_cmp(&points[b][axis]).then(a.cmp(&b)));
+        let right = ids.split_off(ids.len() / 2);
+        stack.push(right);
+        stack.push(ids);
+    }
+    out.sort_by_key(|t| t[0]);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_point_per_voxel_and_order_free() {
+        let pts: Vec<[f32; 3]> = (0..1000)
+            .map(|i| [(i % 10) as f32 * 0.011, (i / 10 % 10) as f32 * 0.011, (i / 100) as f32 * 0.011])
+            .collect();
+        let sub = voxel_subsample(&pts, 0.05).unwrap();
+        let mut keys: Vec<[i32; 3]> = sub.iter().map(|&i| pts[i].map(|c| (c / 0.05).floor() as i32)).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), sub.len());
+        // Brute force: number of distinct voxels.
+        let mut all: Vec<[i32; 3]> = pts.iter().map(|p| p.map(|c| (c / 0.05).floor() as i32)).collect();
+        all.sort();
+        all.dedup();
+        assert_eq!(all.len(), sub.len());
+        // The same points in reverse order select the same positions.
+        let rev: Vec<[f32; 3]> = pts.iter().rev().copied().collect();
+        let mut a: Vec<[u32; 3]> = sub.iter().map(|&i| pts[i].map(f32::to_bits)).collect();
+        let mut b: Vec<[u32; 3]> =
+            voxel_subsample(&rev, 0.05).unwrap().iter().map(|&i| rev[i].map(f32::to_bits)).collect();
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn tiles_partition_the_cloud() {
+        let pts: Vec<[f32; 3]> =
+            (0..5000).map(|i| [(i as f32 * 0.37).sin(), (i as f32 * 0.11).cos(), (i % 7) as f32]).collect();
+        let t = tiles(&pts, 700);
+        assert!(t.iter().all(|x| x.len() <= 700));
+        let mut all: Vec<usize> = t.concat();
+        all.sort();
+        assert_eq!(all, (0..5000).collect::<Vec<_>>());
+    }
+}

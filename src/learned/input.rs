@@ -1,0 +1,253 @@
+//! Host-side preparation of the network's input and the tiled, chunked inference that runs the
+//! network on clouds of any size with bounded memory.
+//!
+//! Exactness of tiling: the descriptors of a tile's subsample points depend on the graph
+//! neighbourhoods they reach through the layers (three hops of the kNN graph after one hop of the
+//! context graph for the DGCNN backbone; none beyond the host-built patch for PCPNet). A tile is
+//! run on the closure of its points under exactly those hops (the halo), with every graph
+//! restricted to it, so the descriptors of the tile's own points are those of an untiled run.
+//! Original points are then answered in chunks from the descriptors of all subsample points.
+
+use std::collections::HashMap;
+
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use nalgebra::{Matrix3, Vector3};
+
+use super::graph::{Graph, expand, tiles, voxel_subsample};
+use super::network::{NetTensors, SfcNet};
+use super::{Backbone, LearnedError, ModelConfig};
+use crate::neighbors::NeighborIndex;
+
+/// The subsample and its graphs, on the host.
+#[derive(Debug, Clone)]
+pub struct SubsampleInput {
+    /// Indices of the subsample points in the original cloud.
+    pub picked: Vec<usize>,
+    /// Subsample positions in voxel units.
+    pub sub: Vec<[f32; 3]>,
+    /// kNN graph of the subsample.
+    pub graph: Graph,
+    /// Context graph (DGCNN backbone).
+    pub ctx_graph: Graph,
+    /// PCPNet patches (normalised offsets, `k_patch` per point) and radii.
+    pub patches: Option<(Vec<[f32; 3]>, Vec<f32>)>,
+}
+
+/// Builds the subsample and its graphs from points in the normalised frame.
+///
+/// # Errors
+/// An empty cloud, a non-finite coordinate, or a bad configuration.
+pub fn subsample_input(
+    points: &[[f32; 3]],
+    cfg: &ModelConfig,
+) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+    if points.is_empty() {
+        return Err(LearnedError::Empty);
+    }
+    if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        return Err(LearnedError::NonFinite(i));
+    }
+    let picked = voxel_subsample(points, cfg.voxel)?;
+    let inv = 1.0 / cfg.voxel;
+    let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
+    let index = NeighborIndex::new(&sub)?;
+    let graph = Graph::knn(&index, &sub, cfg.k)?;
+    let (ctx_graph, patches) = match cfg.backbone {
+        Backbone::Dgcnn => (Graph::knn(&index, &sub, cfg.k_ctx)?, None),
+        Backbone::PcpNet => {
+            let pg = Graph::knn(&index, &sub, cfg.k_patch)?;
+            let p = patches(&sub, &pg, cfg.pca_align);
+            (Graph { k: 1, idx: (0..sub.len() as u32).collect() }, Some(p))
+        }
+    };
+    Ok((SubsampleInput { picked, sub, graph, ctx_graph, patches }, index))
+}
+
+/// PCPNet patches: offsets from each point to its patch, divided by the patch radius, and
+/// rotated into the patch's principal frame when `pca` is set (axes by decreasing variance,
+/// each signed so that the offsets' sum projects positively, the third completing a
+/// right-handed frame).
+fn patches(sub: &[[f32; 3]], pg: &Graph, pca: bool) -> (Vec<[f32; 3]>, Vec<f32>) {
+    let mut out = Vec::with_capacity(pg.idx.len());
+    let mut radii = Vec::with_capacity(sub.len());
+    for (i, p) in sub.iter().enumerate() {
+        let offs: Vec<Vector3<f32>> = pg
+            .row(i)
+            .iter()
+            .map(|&j| {
+                let q = sub[j as usize];
+                Vector3::new(q[0] - p[0], q[1] - p[1], q[2] - p[2])
+            })
+            .collect();
+        let r = offs.iter().map(|o| o.norm()).fold(0.0f32, f32::max);
+        let r = if r > 0.0 { r } else { 1.0 };
+        let frame = if pca { principal_frame(&offs) } else { Matrix3::identity() };
+        for o in &offs {
+            let v = frame.transpose() * (o / r);
+            out.push([v.x, v.y, v.z]);
+        }
+        radii.push(r);
+    }
+    (out, radii)
+}
+
+/// Columns: principal axes of `offs` (about their mean), signed as documented in [`patches`].
+fn principal_frame(offs: &[Vector3<f32>]) -> Matrix3<f32> {
+    let n = offs.len().max(1) as f32;
+    let mean = offs.iter().fold(Vector3::zeros(), |a, o| a + o) / n;
+    let mut cov = Matrix3::zeros();
+    for o in offs {
+        let d = o - mean;
+        cov += d * d.transpose();
+    }
+    let eig = cov.symmetric_eigen();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+    let sum = offs.iter().fold(Vector3::zeros(), |a, o| a + o);
+    let axis = |c: usize| {
+        let e: Vector3<f32> = eig.eigenvectors.column(order[c]).into();
+        if e.dot(&sum) < 0.0 { -e } else { e }
+    };
+    let e0 = axis(0);
+    let e1 = axis(1);
+    Matrix3::from_columns(&[e0, e1, e0.cross(&e1)])
+}
+
+/// Positions as a `[n, 3]` tensor.
+pub fn positions_tensor(p: &[[f32; 3]], device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(p.concat(), [p.len(), 3]), device)
+}
+
+/// Indices as an integer tensor.
+pub fn index_tensor(idx: &[u32], device: &Device) -> Tensor<1, Int> {
+    let v: Vec<i64> = idx.iter().map(|&i| i as i64).collect();
+    Tensor::from_data(TensorData::new(v, [idx.len()]), device)
+}
+
+/// Floats as a `[n, 1]` tensor.
+fn column_tensor(v: &[f32], device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(v.to_vec(), [v.len(), 1]), device)
+}
+
+impl SubsampleInput {
+    /// The tensors of the whole subsample with `queries` (voxel units) and their graph.
+    pub fn tensors(&self, queries: &[[f32; 3]], qgraph: &Graph, device: &Device) -> NetTensors {
+        NetTensors {
+            sub: positions_tensor(&self.sub, device),
+            graph: index_tensor(&self.graph.idx, device),
+            ctx_graph: index_tensor(&self.ctx_graph.idx, device),
+            patches: self.patches.as_ref().map(|(o, r)| (positions_tensor(o, device), column_tensor(r, device))),
+            queries: positions_tensor(queries, device),
+            query_graph: index_tensor(&qgraph.idx, device),
+        }
+    }
+
+    /// This input restricted to the subsample points `keep` (ascending), graphs renumbered.
+    fn restrict(&self, keep: &[usize]) -> SubsampleInput {
+        let remap: HashMap<u32, u32> = keep.iter().enumerate().map(|(n, &o)| (o as u32, n as u32)).collect();
+        let patches = self.patches.as_ref().map(|(o, r)| {
+            let kp = o.len() / r.len().max(1);
+            (
+                keep.iter().flat_map(|&i| o[i * kp..(i + 1) * kp].iter().copied()).collect(),
+                keep.iter().map(|&i| r[i]).collect(),
+            )
+        });
+        SubsampleInput {
+            picked: keep.iter().map(|&i| self.picked[i]).collect(),
+            sub: keep.iter().map(|&i| self.sub[i]).collect(),
+            graph: self.graph.restrict(keep, &remap),
+            ctx_graph: self.ctx_graph.restrict(keep, &remap),
+            patches,
+        }
+    }
+
+    /// The subsample points whose descriptors the points marked in `need` depend on.
+    fn halo(&self, need: &[bool], backbone: Backbone) -> Vec<bool> {
+        match backbone {
+            Backbone::Dgcnn => {
+                let mut s = expand(&self.ctx_graph, need);
+                for _ in 0..3 {
+                    s = expand(&self.graph, &s);
+                }
+                s
+            }
+            Backbone::PcpNet => need.to_vec(),
+        }
+    }
+}
+
+/// Per-point results of the network, in the normalised frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RawOutput {
+    /// Sharp logits.
+    pub logits: Vec<f32>,
+    /// Displacements (normalised units).
+    pub displacement: Vec<[f32; 3]>,
+    /// Size of the subsample the layers ran on.
+    pub subsample: usize,
+    /// Number of tiles.
+    pub tiles: usize,
+}
+
+/// Float tensor to a host vector.
+pub fn to_vec(t: Tensor<2>) -> Result<Vec<f32>, LearnedError> {
+    t.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))
+}
+
+/// Runs `net` on `points` (normalised frame): descriptors tile by tile (at most `tile_points`
+/// subsample points per tile before the halo), then the query layer and heads chunk by chunk.
+///
+/// # Errors
+/// Empty or non-finite input, or a backend failure.
+pub fn infer(
+    net: &SfcNet,
+    cfg: &ModelConfig,
+    points: &[[f32; 3]],
+    tile_points: usize,
+    device: &Device,
+) -> Result<RawOutput, LearnedError> {
+    let (input, index) = subsample_input(points, cfg)?;
+    let m = input.sub.len();
+    let width = net.query_width();
+    let mut bvals = vec![0f32; m * width];
+    let parts = tiles(&input.sub, tile_points);
+    for tile in &parts {
+        let (part, rows): (SubsampleInput, Vec<(usize, usize)>) = if parts.len() == 1 {
+            (input.clone(), (0..m).map(|i| (i, i)).collect())
+        } else {
+            let mut need = vec![false; m];
+            for &i in tile {
+                need[i] = true;
+            }
+            let keep: Vec<usize> =
+                input.halo(&need, cfg.backbone).iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i).collect();
+            let pos: HashMap<usize, usize> = keep.iter().enumerate().map(|(n, &o)| (o, n)).collect();
+            let rows = tile.iter().map(|&i| (i, pos[&i])).collect();
+            (input.restrict(&keep), rows)
+        };
+        let empty = Graph { k: 1, idx: Vec::new() };
+        let t = part.tensors(&[], &empty, device);
+        let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
+        let b = to_vec(net.query_values(desc, t.sub))?;
+        for (orig, local) in rows {
+            bvals[orig * width..(orig + 1) * width].copy_from_slice(&b[local * width..(local + 1) * width]);
+        }
+    }
+    let b = Tensor::<2>::from_data(TensorData::new(bvals, [m, width]), device);
+    let inv = 1.0 / cfg.voxel;
+    let mut logits = Vec::with_capacity(points.len());
+    let mut displacement = Vec::with_capacity(points.len());
+    for chunk in points.chunks(QUERY_CHUNK) {
+        let q: Vec<[f32; 3]> = chunk.iter().map(|p| p.map(|c| c * inv)).collect();
+        let qg = Graph::knn(&index, &q, cfg.k_query)?;
+        let (l, d) = net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
+        logits.extend(l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?);
+        let d = to_vec(d)?;
+        displacement.extend(d.chunks_exact(3).map(|v| [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel]));
+    }
+    Ok(RawOutput { logits, displacement, subsample: m, tiles: parts.len() })
+}
+
+/// Original points answered per pass of the query layer (bounds memory to
+/// `QUERY_CHUNK · k_query · query width` floats).
+const QUERY_CHUNK: usize = 32_768;

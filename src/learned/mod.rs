@@ -1,0 +1,287 @@
+//! The learned detector (SFCNet): a network on `burn` that labels every point sharp or smooth
+//! and regresses its displacement onto the crease, trained with the point-to-feature oracle.
+//!
+//! Data flow inside the detector: normalised points → canonical-density voxel subsample and its
+//! k-d-tree graphs ([`graph`], [`input`]) → backbone descriptors per subsample point, tile by
+//! tile with an exact halo ([`network`]) → query layer and heads for every original point, in
+//! chunks → labels, scores and displacements.
+//!
+//! The shipped model is embedded in the library ([`LearnedDetector::embedded`]); any other model
+//! file loads with [`LearnedDetector::from_file`]. Design decisions are in
+//! `docs/learned-design.md`.
+
+pub mod file;
+pub mod graph;
+pub mod input;
+pub mod loss;
+pub mod network;
+pub mod plot;
+pub mod train;
+
+use std::path::Path;
+
+use burn::tensor::Device;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::detect::{DetectError, Detection, Detector};
+use crate::neighbors::NeighborError;
+pub use file::ModelMeta;
+pub use network::{SfcNet, Widths};
+
+/// Errors of the learned detector and its training.
+#[derive(Debug, Error, PartialEq)]
+pub enum LearnedError {
+    /// The cloud has no point.
+    #[error("the cloud has no point")]
+    Empty,
+    /// A coordinate is NaN or infinite.
+    #[error("point {0} has a non-finite coordinate")]
+    NonFinite(usize),
+    /// An invalid configuration value.
+    #[error("invalid model configuration: {0}")]
+    Config(String),
+    /// A model file that cannot be used (what and where is in the message).
+    #[error("model: {0}")]
+    Model(String),
+    /// The tensor backend failed.
+    #[error("tensor backend: {0}")]
+    Backend(String),
+    /// Neighbourhoods could not be built.
+    #[error(transparent)]
+    Neighbors(#[from] NeighborError),
+    /// Training failed (data, checkpoint, log).
+    #[error("training: {0}")]
+    Train(String),
+}
+
+impl From<LearnedError> for DetectError {
+    fn from(e: LearnedError) -> DetectError {
+        match e {
+            LearnedError::Neighbors(n) => DetectError::Neighbors(n),
+            other => DetectError::Parameter { name: "learned", reason: other.to_string() },
+        }
+    }
+}
+
+/// Which backbone a model uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backbone {
+    /// Factorised EdgeConv layers on the subsample's kNN graph, with a local context max.
+    Dgcnn,
+    /// A PointNet over each subsample point's local patch.
+    PcpNet,
+}
+
+impl std::str::FromStr for Backbone {
+    type Err = LearnedError;
+    fn from_str(s: &str) -> Result<Backbone, LearnedError> {
+        match s {
+            "dgcnn" => Ok(Backbone::Dgcnn),
+            "pcpnet" => Ok(Backbone::PcpNet),
+            _ => Err(LearnedError::Config(format!("unknown backbone {s:?} (dgcnn, pcpnet)"))),
+        }
+    }
+}
+
+/// Architecture and input settings of a model (stored in the model file).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// The backbone.
+    pub backbone: Backbone,
+    /// Side of the canonical-density voxel, normalised frame.
+    pub voxel: f32,
+    /// Neighbours of the EdgeConv graph (the point included).
+    pub k: usize,
+    /// Neighbours of the context max (DGCNN).
+    pub k_ctx: usize,
+    /// Points per PCPNet patch.
+    pub k_patch: usize,
+    /// Subsample points each original point is answered from.
+    pub k_query: usize,
+    /// Rotate PCPNet patches into their principal frame.
+    pub pca_align: bool,
+    /// Layer widths.
+    pub widths: Widths,
+}
+
+impl ModelConfig {
+    /// The defaults of a backbone (see `docs/learned-design.md` for how they were chosen).
+    pub fn new(backbone: Backbone) -> ModelConfig {
+        ModelConfig {
+            backbone,
+            voxel: DEFAULT_VOXEL,
+            k: 16,
+            k_ctx: 32,
+            k_patch: 32,
+            k_query: 8,
+            pca_align: false,
+            widths: Widths { channels: 64, context: 64, query: 128, head: 64 },
+        }
+    }
+
+    /// Checks ranges.
+    ///
+    /// # Errors
+    /// [`LearnedError::Config`] naming the value.
+    pub fn validate(&self) -> Result<(), LearnedError> {
+        let bad = |m: String| Err(LearnedError::Config(m));
+        if !(self.voxel.is_finite() && self.voxel > 1e-4 && self.voxel < 1.0) {
+            return bad(format!("voxel {} must lie in (1e-4, 1)", self.voxel));
+        }
+        for (name, v) in [("k", self.k), ("k_ctx", self.k_ctx), ("k_patch", self.k_patch), ("k_query", self.k_query)] {
+            if !(1..=256).contains(&v) {
+                return bad(format!("{name} = {v} must lie in 1..=256"));
+            }
+        }
+        let w = &self.widths;
+        for (name, v) in [("channels", w.channels), ("context", w.context), ("query", w.query), ("head", w.head)] {
+            if !(2..=4096).contains(&v) {
+                return bad(format!("width {name} = {v} must lie in 2..=4096"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Default canonical voxel side: about 1.5× the point spacing of a 10k-point training cloud, so
+/// that a training cloud keeps most voxels occupied (see `docs/learned-design.md`).
+pub const DEFAULT_VOXEL: f32 = 0.06;
+
+/// Default number of subsample points per tile (before the halo).
+pub const DEFAULT_TILE_POINTS: usize = 60_000;
+
+/// The CPU device of a backend name (`flex`, or `ndarray` when built with that feature).
+///
+/// # Errors
+/// An unknown or not-compiled-in backend.
+pub fn device(name: &str) -> Result<Device, LearnedError> {
+    match name {
+        "flex" => Ok(Device::flex()),
+        #[cfg(feature = "ndarray")]
+        #[allow(deprecated)]
+        "ndarray" => Ok(Device::ndarray()),
+        _ => Err(LearnedError::Config(format!(
+            "unknown backend {name:?}; this build has: flex{}",
+            if cfg!(feature = "ndarray") { ", ndarray" } else { "" }
+        ))),
+    }
+}
+
+/// The shipped model's bytes, embedded at build time.
+#[cfg(sfcnet_embedded_model)]
+pub const EMBEDDED_MODEL: Option<&[u8]> =
+    Some(include_bytes!(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sfcnet-dgcnn.sfm")));
+/// The shipped model's bytes (this build has none: `models/sfcnet-dgcnn.sfm` was missing).
+#[cfg(not(sfcnet_embedded_model))]
+pub const EMBEDDED_MODEL: Option<&[u8]> = None;
+
+/// The learned detector: a trained network and its settings.
+pub struct LearnedDetector {
+    net: SfcNet,
+    meta: ModelMeta,
+    device: Device,
+    threshold: f32,
+    tile_points: usize,
+}
+
+impl LearnedDetector {
+    /// Wraps a network.
+    pub fn new(net: SfcNet, meta: ModelMeta, device: Device) -> LearnedDetector {
+        let threshold = meta.threshold;
+        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS }
+    }
+
+    /// The model embedded in the library, on the default (flex) device.
+    ///
+    /// # Errors
+    /// A build without the embedded model, or a damaged one.
+    pub fn embedded() -> Result<LearnedDetector, LearnedError> {
+        Self::embedded_on(Device::flex())
+    }
+
+    /// The embedded model on `device`.
+    ///
+    /// # Errors
+    /// As [`LearnedDetector::embedded`].
+    pub fn embedded_on(device: Device) -> Result<LearnedDetector, LearnedError> {
+        let bytes = EMBEDDED_MODEL.ok_or_else(|| {
+            LearnedError::Model(
+                "this build has no embedded model (models/sfcnet-dgcnn.sfm was missing at build time); pass --model"
+                    .into(),
+            )
+        })?;
+        let (net, meta) = file::from_bytes(bytes, "embedded model", &device)?;
+        Ok(LearnedDetector::new(net, meta, device))
+    }
+
+    /// A model file.
+    ///
+    /// # Errors
+    /// Unreadable, truncated, corrupted or incompatible file.
+    pub fn from_file(path: &Path, device: Device) -> Result<LearnedDetector, LearnedError> {
+        let (net, meta) = file::load(path, &device)?;
+        Ok(LearnedDetector::new(net, meta, device))
+    }
+
+    /// Overrides the probability threshold.
+    ///
+    /// # Errors
+    /// A threshold outside (0, 1).
+    pub fn with_threshold(mut self, t: f32) -> Result<LearnedDetector, LearnedError> {
+        if !(t > 0.0 && t < 1.0) {
+            return Err(LearnedError::Config(format!("threshold {t} must lie in (0, 1)")));
+        }
+        self.threshold = t;
+        Ok(self)
+    }
+
+    /// Sets the subsample points per tile (smaller bounds memory; the answer does not change).
+    pub fn with_tile_points(mut self, n: usize) -> LearnedDetector {
+        self.tile_points = n.max(1);
+        self
+    }
+
+    /// The model's metadata.
+    pub fn meta(&self) -> &ModelMeta {
+        &self.meta
+    }
+
+    /// The network.
+    pub fn net(&self) -> &SfcNet {
+        &self.net
+    }
+
+    /// Raw network output for normalised points (logits, displacements).
+    ///
+    /// # Errors
+    /// As [`input::infer`].
+    pub fn raw(&self, points: &[[f32; 3]]) -> Result<input::RawOutput, LearnedError> {
+        input::infer(&self.net, &self.meta.config, points, self.tile_points, &self.device)
+    }
+}
+
+/// Logistic function.
+pub fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+/// Labels from raw output at probability threshold `t`.
+pub fn detection_of(raw: &input::RawOutput, t: f32) -> Detection {
+    let score: Vec<f32> = raw.logits.iter().map(|&l| sigmoid(l)).collect();
+    let sharp: Vec<bool> = score.iter().map(|&s| s > t).collect();
+    let displacement = raw.displacement.iter().zip(&sharp).map(|(d, &s)| if s { *d } else { [0.0; 3] }).collect();
+    Detection { sharp, score, displacement }
+}
+
+impl Detector for LearnedDetector {
+    fn name(&self) -> &str {
+        "learned"
+    }
+
+    fn detect(&self, points: &[[f32; 3]]) -> Result<Detection, DetectError> {
+        let raw = self.raw(points)?;
+        Ok(detection_of(&raw, self.threshold))
+    }
+}

@@ -1,0 +1,302 @@
+//! The network, on `burn`: the DGCNN-style and PCPNet-style backbones, the query layer that
+//! answers every original point from the subsample, and the two heads.
+//!
+//! ## The factorised EdgeConv
+//! An EdgeConv whose edge function is linear in `[f_i, f_j − f_i, x_j − x_i]` (equivalently in
+//! `[f_i, f_j, x_j − x_i]`: `W_a f_i + W_b f_j + W_p (x_j − x_i) + b`) is
+//! `e_ij = A_i + B_j` with `A = W_a f + b − W_p x` and `B = W_b f + W_p x` computed once per point
+//! (two `N × C` matrix products, no `N·k × C` one). Because `max_j (A_i + B_j) = A_i + max_j B_j`
+//! channel by channel, the layer costs one gather-max of `B` over the k-d-tree graph. The
+//! normalisation and the activation come after the max (`σ(LN(A_i + max_j B_j))`): a monotone
+//! activation commutes with the max, and a normalisation over channels is applied per point once
+//! rather than per edge. [`EdgeConv::forward_naive`] computes the same layer edge by edge; a test
+//! checks that both agree, and `sfcnet bench` times both.
+//!
+//! ## No cloud-wide global feature
+//! DGCNN concatenates a max over the whole cloud. That makes a point's answer depend on what else
+//! is in the cloud (and on how a large cloud is tiled), and it carries the part's identity rather
+//! than local geometry. We replace it by a *context* feature: a max over the `k_ctx` nearest
+//! subsample points of a projection of the concatenated layer outputs — wide (several voxel
+//! spacings), still local, so tiling with a halo gives exactly the untiled answer.
+
+use burn::module::{Module, Param};
+use burn::nn::{LayerNorm, LayerNormConfig};
+use burn::tensor::activation::leaky_relu;
+use burn::tensor::{Device, Int, Tensor, TensorData};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// Slope of the leaky ReLU (DGCNN's 0.2).
+const SLOPE: f64 = 0.2;
+
+/// A dense layer `y = x W + b` whose weights are drawn from a seeded generator (burn's own
+/// initialisers use a process-wide seed, which would make two models built in parallel differ).
+#[derive(Module, Debug)]
+pub struct Dense {
+    weight: Param<Tensor<2>>,
+    bias: Param<Tensor<1>>,
+}
+
+impl Dense {
+    /// `inputs → outputs`, Kaiming-uniform weights for leaky-ReLU layers, zero bias.
+    pub fn new(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Dense {
+        let bound = (6.0 / ((1.0 + SLOPE * SLOPE) * inputs.max(1) as f64)).sqrt() as f32;
+        let w: Vec<f32> = (0..inputs * outputs).map(|_| bound * (2.0 * rng.random::<f32>() - 1.0)).collect();
+        Dense {
+            weight: Param::from_tensor(Tensor::from_data(TensorData::new(w, [inputs, outputs]), device)),
+            bias: Param::from_tensor(Tensor::zeros([outputs], device)),
+        }
+    }
+
+    /// `x W + b` for `x` of shape `[n, inputs]`.
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        x.matmul(self.weight.val()) + self.bias.val().unsqueeze_dim(0)
+    }
+
+    /// `x W`, without the bias.
+    pub fn forward_linear(&self, x: Tensor<2>) -> Tensor<2> {
+        x.matmul(self.weight.val())
+    }
+}
+
+/// Max over each row's `k` graph neighbours of `b` (`[m, c]`), for `idx` holding `rows · k`
+/// indices into `b`.
+pub fn gather_max(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
+    let [_, c] = b.dims();
+    let rows = idx.dims()[0] / k;
+    b.select(0, idx).reshape([rows, k, c]).max_dim(1).reshape([rows, c])
+}
+
+/// One factorised EdgeConv layer (see the module documentation).
+#[derive(Module, Debug)]
+pub struct EdgeConv {
+    a: Option<Dense>,
+    b: Option<Dense>,
+    p: Dense,
+    norm: LayerNorm,
+}
+
+impl EdgeConv {
+    /// A layer from `inputs` feature channels (0 for the first layer, which sees positions
+    /// only) to `outputs`.
+    pub fn new(inputs: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> EdgeConv {
+        let (a, b) = if inputs > 0 {
+            (Some(Dense::new(inputs, outputs, rng, device)), Some(Dense::new(inputs, outputs, rng, device)))
+        } else {
+            (None, None)
+        };
+        EdgeConv { a, b, p: Dense::new(3, outputs, rng, device), norm: LayerNormConfig::new(outputs).init(device) }
+    }
+
+    fn parts(&self, f: Option<Tensor<2>>, x: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        let px = self.p.forward_linear(x);
+        match (f, &self.a, &self.b) {
+            (Some(f), Some(a), Some(b)) => (a.forward(f.clone()) - px.clone(), b.forward_linear(f) + px),
+            _ => (self.p.bias.val().unsqueeze_dim(0) - px.clone(), px),
+        }
+    }
+
+    /// The layer on features `f` (`None` for the first layer) and scaled positions `x` over the
+    /// graph `idx` with `k` neighbours per point.
+    pub fn forward(&self, f: Option<Tensor<2>>, x: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
+        let (a, b) = self.parts(f, x);
+        leaky_relu(self.norm.forward(a + gather_max(b, idx, k)), SLOPE)
+    }
+
+    /// The same layer computed edge by edge (`N·k × C` edge features, then the max): the
+    /// reference for the factorisation, not used for inference.
+    pub fn forward_naive(&self, f: Option<Tensor<2>>, x: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
+        let [m, _] = x.dims();
+        let xj = x.clone().select(0, idx.clone());
+        let xi = x.unsqueeze_dim::<3>(1).repeat_dim(1, k).reshape([m * k, 3]);
+        let rel = self.p.forward(xj - xi);
+        let edges = match (f, &self.a, &self.b) {
+            (Some(f), Some(a), Some(b)) => {
+                let c = f.dims()[1];
+                let fj = f.clone().select(0, idx);
+                let fi = f.unsqueeze_dim::<3>(1).repeat_dim(1, k).reshape([m * k, c]);
+                a.forward(fi) + b.forward_linear(fj) + rel - self.p.bias.val().unsqueeze_dim(0)
+            }
+            _ => rel,
+        };
+        let c = edges.dims()[1];
+        let max = edges.reshape([m, k, c]).max_dim(1).reshape([m, c]);
+        leaky_relu(self.norm.forward(max), SLOPE)
+    }
+}
+
+/// A three-layer MLP head (`in → h → h/2 → out`).
+#[derive(Module, Debug)]
+pub struct Head {
+    l1: Dense,
+    l2: Dense,
+    l3: Dense,
+}
+
+impl Head {
+    /// A head from `inputs` channels with hidden width `hidden` to `outputs`.
+    pub fn new(inputs: usize, hidden: usize, outputs: usize, rng: &mut ChaCha8Rng, device: &Device) -> Head {
+        Head {
+            l1: Dense::new(inputs, hidden, rng, device),
+            l2: Dense::new(hidden, hidden / 2, rng, device),
+            l3: Dense::new(hidden / 2, outputs, rng, device),
+        }
+    }
+
+    /// Forward pass.
+    pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
+        let h = leaky_relu(self.l1.forward(x), SLOPE);
+        let h = leaky_relu(self.l2.forward(h), SLOPE);
+        self.l3.forward(h)
+    }
+}
+
+/// The DGCNN-style backbone: three factorised EdgeConv layers and a local context max.
+#[derive(Module, Debug)]
+pub struct Dgcnn {
+    e1: EdgeConv,
+    e2: EdgeConv,
+    e3: EdgeConv,
+    ctx: Dense,
+}
+
+/// The PCPNet-style backbone: a PointNet over each subsample point's local patch (offsets
+/// centred on the point, divided by the patch radius, optionally PCA-aligned on the host),
+/// whose max-pooled code and the patch radius make the descriptor.
+#[derive(Module, Debug)]
+pub struct PcpNet {
+    l1: Dense,
+    l2: Dense,
+    l3: Dense,
+    out: Dense,
+}
+
+/// Inputs of one forward pass, as tensors (see [`super::input::NetInput`]).
+#[derive(Debug, Clone)]
+pub struct NetTensors {
+    /// Subsample positions in voxel units, `[m, 3]`.
+    pub sub: Tensor<2>,
+    /// Subsample kNN graph, `m · k`.
+    pub graph: Tensor<1, Int>,
+    /// Context graph, `m · k_ctx`.
+    pub ctx_graph: Tensor<1, Int>,
+    /// PCPNet patches (normalised offsets), `[m · k_patch, 3]`, and radii `[m, 1]`.
+    pub patches: Option<(Tensor<2>, Tensor<2>)>,
+    /// Query positions in voxel units, `[n, 3]`.
+    pub queries: Tensor<2>,
+    /// Query graph into the subsample, `n · k_query`.
+    pub query_graph: Tensor<1, Int>,
+}
+
+/// The whole network: one backbone, the query layer, the two heads.
+#[derive(Module, Debug)]
+pub struct SfcNet {
+    dgcnn: Option<Dgcnn>,
+    pcpnet: Option<PcpNet>,
+    query_f: Dense,
+    query_p: Dense,
+    query_norm: LayerNorm,
+    sharp_head: Head,
+    disp_head: Head,
+}
+
+/// Widths and neighbourhood sizes of the network (part of the model file's configuration).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Widths {
+    /// Channels of each EdgeConv layer / of the PointNet's last layer.
+    pub channels: usize,
+    /// Channels of the context feature.
+    pub context: usize,
+    /// Channels of the query layer (input of the heads).
+    pub query: usize,
+    /// Hidden width of the heads.
+    pub head: usize,
+}
+
+impl SfcNet {
+    /// A freshly initialised network.
+    pub fn new(pcpnet: bool, w: &Widths, seed: u64, device: &Device) -> SfcNet {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let c = w.channels;
+        let (dgcnn, pcp, desc) = if pcpnet {
+            let p = PcpNet {
+                l1: Dense::new(3, c / 2, &mut rng, device),
+                l2: Dense::new(c / 2, c, &mut rng, device),
+                l3: Dense::new(c, 2 * c, &mut rng, device),
+                out: Dense::new(2 * c + 1, 3 * c + w.context, &mut rng, device),
+            };
+            (None, Some(p), 3 * c + w.context)
+        } else {
+            let d = Dgcnn {
+                e1: EdgeConv::new(0, c, &mut rng, device),
+                e2: EdgeConv::new(c, c, &mut rng, device),
+                e3: EdgeConv::new(c, c, &mut rng, device),
+                ctx: Dense::new(3 * c, w.context, &mut rng, device),
+            };
+            (Some(d), None, 3 * c + w.context)
+        };
+        SfcNet {
+            dgcnn,
+            pcpnet: pcp,
+            query_f: Dense::new(desc, w.query, &mut rng, device),
+            query_p: Dense::new(3, w.query, &mut rng, device),
+            query_norm: LayerNormConfig::new(w.query).init(device),
+            sharp_head: Head::new(w.query, w.head, 1, &mut rng, device),
+            disp_head: Head::new(w.query, w.head, 3, &mut rng, device),
+        }
+    }
+
+    /// Per-subsample-point descriptors `[m, 3c + context]`.
+    pub fn descriptors(&self, t: &NetTensors, k: usize, k_ctx: usize, k_patch: usize) -> Tensor<2> {
+        if let Some(d) = &self.dgcnn {
+            let f1 = d.e1.forward(None, t.sub.clone(), t.graph.clone(), k);
+            let f2 = d.e2.forward(Some(f1.clone()), t.sub.clone(), t.graph.clone(), k);
+            let f3 = d.e3.forward(Some(f2.clone()), t.sub.clone(), t.graph.clone(), k);
+            let cat = Tensor::cat(vec![f1, f2, f3], 1);
+            let ctx = leaky_relu(gather_max(d.ctx.forward(cat.clone()), t.ctx_graph.clone(), k_ctx), SLOPE);
+            Tensor::cat(vec![cat, ctx], 1)
+        } else if let (Some(p), Some((patches, radii))) = (&self.pcpnet, &t.patches) {
+            let m = radii.dims()[0];
+            let h = leaky_relu(p.l1.forward(patches.clone()), SLOPE);
+            let h = leaky_relu(p.l2.forward(h), SLOPE);
+            let h = p.l3.forward(h);
+            let c = h.dims()[1];
+            let pooled = leaky_relu(h.reshape([m, k_patch, c]).max_dim(1).reshape([m, c]), SLOPE);
+            leaky_relu(p.out.forward(Tensor::cat(vec![pooled, radii.clone()], 1)), SLOPE)
+        } else {
+            unreachable!("a network has exactly one backbone and the matching inputs")
+        }
+    }
+
+    /// The query layer's per-subsample-point term `B` (the query layer is a factorised
+    /// EdgeConv from each original point to its nearest subsample points).
+    pub fn query_values(&self, desc: Tensor<2>, sub: Tensor<2>) -> Tensor<2> {
+        self.query_f.forward(desc) + self.query_p.forward_linear(sub)
+    }
+
+    /// Heads for query points from the subsample's [`SfcNet::query_values`]: `(logits [n],
+    /// displacement [n, 3] in voxel units)`.
+    pub fn answer(
+        &self,
+        b: Tensor<2>,
+        queries: Tensor<2>,
+        qgraph: Tensor<1, Int>,
+        k_query: usize,
+    ) -> (Tensor<1>, Tensor<2>) {
+        let a = self.query_p.forward_linear(queries).neg();
+        let h = leaky_relu(self.query_norm.forward(a + gather_max(b, qgraph, k_query)), SLOPE);
+        let logit = self.sharp_head.forward(h.clone());
+        let n = logit.dims()[0];
+        (logit.reshape([n]), self.disp_head.forward(h))
+    }
+
+    /// Channels of the query layer.
+    pub fn query_width(&self) -> usize {
+        self.query_p.weight.val().dims()[1]
+    }
+
+    /// Whether this network has the PCPNet backbone.
+    pub fn is_pcpnet(&self) -> bool {
+        self.pcpnet.is_some()
+    }
+}
