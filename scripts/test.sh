@@ -49,10 +49,21 @@ cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
 cmake --build target/cpp-build -j2
 export SFCNET_PCL_RANSAC="$PWD/target/cpp-build/ransac_pcl"
 
+# The outside peer of the evaluation (CGAL's VCM), a separate program kept with the benchmarks.
+need_apt libcgal-dev
+say "CGAL VCM harness (benches/cgal_vcm)"
+cmake -S benches/cgal_vcm -B target/cgal_vcm -DCMAKE_BUILD_TYPE=Release
+cmake --build target/cgal_vcm -j2
+export SFCNET_VCM_BIN="$PWD/target/cgal_vcm/sfcnet_vcm"
+
 # --release: the artifacts of the CMake build of the static library are reused.
 say "cargo test"
 cargo test --locked --release --all-targets
 cargo test --locked --release --doc
+
+# The model tests again on burn's ndarray backend (the default is flex).
+say "model tests on the ndarray backend"
+cargo test --locked --release --features ndarray --test learned
 
 say "C/C++ tests (ctest)"
 ctest --test-dir target/cpp-build --output-on-failure

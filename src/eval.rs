@@ -63,11 +63,20 @@ pub struct EvalParams {
     /// When set, also extract primitives and match them to the true curves under this
     /// Hausdorff tolerance (normalised frame), for the first detector.
     pub extract_tolerance: Option<f64>,
+    /// Evaluate only the first this many models (in file-name order).
+    pub max_models: Option<usize>,
 }
 
 impl Default for EvalParams {
     fn default() -> Self {
-        EvalParams { points: 10_000, noise: DEFAULT_NOISE, d_max: DEFAULT_DMAX, seed: 0, extract_tolerance: None }
+        EvalParams {
+            points: 10_000,
+            noise: DEFAULT_NOISE,
+            d_max: DEFAULT_DMAX,
+            seed: 0,
+            extract_tolerance: None,
+            max_models: None,
+        }
     }
 }
 
@@ -192,7 +201,11 @@ pub fn evaluate(
     params: &EvalParams,
     mut on_model: impl FnMut(usize, usize),
 ) -> Result<Report, EvalError> {
-    let models = crate::abc::find_models(dir).map_err(|source| EvalError::Dir { path: dir.to_path_buf(), source })?;
+    let mut models =
+        crate::abc::find_models(dir).map_err(|source| EvalError::Dir { path: dir.to_path_buf(), source })?;
+    if let Some(m) = params.max_models {
+        models.truncate(m);
+    }
     if models.is_empty() {
         return Err(EvalError::NoModels(dir.to_path_buf()));
     }

@@ -285,3 +285,32 @@ fn learned_model_errors_name_the_problem() {
     assert!(e.contains("unknown backend"), "{e}");
     assert!(!out.exists(), "nothing is written on error");
 }
+
+#[test]
+fn cgal_vcm_peer_runs_through_eval() {
+    let Some(bin) = std::env::var_os("SFCNET_VCM_BIN") else {
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "CI must build benches/cgal_vcm (scripts/test.sh exports SFCNET_VCM_BIN)"
+        );
+        eprintln!("SFCNET_VCM_BIN not set: build benches/cgal_vcm to run this test");
+        return;
+    };
+    let o = sfcnet()
+        .args(["eval", "-q", "--data", ABC, "--points", "3000", "--method", "vcm", "--vcm-bin"])
+        .arg(&bin)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let row = text.lines().find(|l| l.starts_with("| CGAL VCM |")).unwrap_or_else(|| panic!("{text}"));
+    let recall: f64 = row.split('|').nth(2).unwrap().trim().parse().unwrap();
+    // The cube's, cylinder's and part's creases are found (VCM over-marks at 3000 points, so
+    // only recall is checked), and a missing harness is a clear error.
+    assert!(recall > 80.0, "{row}");
+    let o = sfcnet()
+        .args(["eval", "-q", "--data", ABC, "--method", "vcm", "--vcm-bin", "/nonexistent/vcm"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("/nonexistent/vcm"));
+}

@@ -87,8 +87,9 @@ fn meta(cfg: ModelConfig) -> ModelMeta {
 
 #[test]
 fn tiling_does_not_change_any_answer() {
-    for backbone in [Backbone::Dgcnn, Backbone::PcpNet] {
-        let dev = Device::flex();
+    for (backbone, dev) in
+        [Backbone::Dgcnn, Backbone::PcpNet].into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d)))
+    {
         let cfg = ModelConfig::new(backbone);
         let net = SfcNet::new(backbone == Backbone::PcpNet, &cfg.widths, 5, &dev);
         let pts = box_cloud(6000, 1);
@@ -110,7 +111,12 @@ fn tiling_does_not_change_any_answer() {
 
 #[test]
 fn model_file_round_trips_and_refuses_damage() {
-    let dev = Device::flex();
+    for dev in backends() {
+        model_file_on(dev);
+    }
+}
+
+fn model_file_on(dev: Device) {
     let cfg = ModelConfig::new(Backbone::Dgcnn);
     let net = SfcNet::new(false, &cfg.widths, 11, &dev);
     let bytes = file::to_bytes(&net, &meta(cfg)).unwrap();
@@ -180,7 +186,12 @@ fn _int_tensor_type_check(d: &Device) -> Tensor<1, Int> {
 }
 
 /// Trains on the three hand-made fixtures; returns the final network's answer on a box.
-fn short_run(dir: &std::path::Path, stop_after: Option<usize>, resume: bool) -> sfcnet::learned::input::RawOutput {
+fn short_run(
+    dir: &std::path::Path,
+    stop_after: Option<usize>,
+    resume: bool,
+    dev: &Device,
+) -> sfcnet::learned::input::RawOutput {
     use sfcnet::learned::train::{TrainConfig, TrainRun, train};
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     let mut cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
@@ -190,20 +201,25 @@ fn short_run(dir: &std::path::Path, stop_after: Option<usize>, resume: bool) -> 
     cfg.val_models = 1;
     cfg.checkpoint_every = 100;
     let run = TrainRun { data: data.clone(), val: data, out: dir.join("m.sfm"), resume, stop_after };
-    let dev = Device::flex();
-    train(&run, &cfg, &dev, |_, _, _| {}, |_| {}).unwrap();
-    let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
-    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, &dev).unwrap()
+    train(&run, &cfg, dev, |_, _, _| {}, |_| {}).unwrap();
+    let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), dev).unwrap();
+    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, dev).unwrap()
 }
 
 #[test]
 fn training_is_deterministic_and_resumes_exactly() {
+    for dev in backends() {
+        resume_on(&dev);
+    }
+}
+
+fn resume_on(dev: &Device) {
     let a = tempfile::tempdir().unwrap();
     let b = tempfile::tempdir().unwrap();
-    let full = short_run(a.path(), None, false);
+    let full = short_run(a.path(), None, false, dev);
     // Interrupted after 4 of 6 steps (inside the second epoch), then resumed.
-    let _ = short_run(b.path(), Some(4), false);
-    let resumed = short_run(b.path(), None, true);
+    let _ = short_run(b.path(), Some(4), false, dev);
+    let resumed = short_run(b.path(), None, true, dev);
     let worst = full.logits.iter().zip(&resumed.logits).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-4, "resumed run differs by {worst}");
     // The run wrote its log, plot and best model.
@@ -212,4 +228,89 @@ fn training_is_deterministic_and_resumes_exactly() {
     }
     let csv = std::fs::read_to_string(a.path().join("m.sfm.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
+}
+
+/// A noisy box `[-1,1]×[-0.8,0.8]×[-0.6,0.6]` (noise U(±0.01)) and each point's distance to the
+/// nearest box edge, by hand.
+fn noisy_box(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<f32>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let half = [1.0f32, 0.8, 0.6];
+    let pts: Vec<[f32; 3]> = (0..n)
+        .map(|_| {
+            let face = rng.random_range(0..6usize);
+            let mut p = [0.0f32; 3];
+            for a in 0..3 {
+                p[a] = (2.0 * rng.random::<f32>() - 1.0) * half[a];
+            }
+            p[face / 2] = if face % 2 == 0 { half[face / 2] } else { -half[face / 2] };
+            p.map(|c| c + 0.01 * (2.0 * rng.random::<f32>() - 1.0))
+        })
+        .collect();
+    (pts.clone(), pts.iter().map(|p| box_edge_distance(p, &half)).collect())
+}
+
+fn box_edge_distance(p: &[f32; 3], half: &[f32; 3]) -> f32 {
+    let mut e: Vec<f32> = (0..3).map(|a| (half[a] - p[a].abs()).abs()).collect();
+    e.sort_by(f32::total_cmp);
+    (e[0] * e[0] + e[1] * e[1]).sqrt()
+}
+
+#[test]
+fn embedded_model_finds_and_consolidates_box_edges() {
+    let Some(_) = sfcnet::learned::EMBEDDED_MODEL else {
+        panic!("this build has no embedded model (models/sfcnet-dgcnn.sfm)");
+    };
+    let (pts, dist) = noisy_box(20_000, 8);
+    for dev in backends() {
+        let det = LearnedDetector::embedded_on(dev).unwrap();
+        let f = sfcnet::detect::detect_cloud(&pts, &det).unwrap();
+        let near: Vec<usize> = (0..pts.len()).filter(|&i| dist[i] < 0.02).collect();
+        let far: Vec<usize> = (0..pts.len()).filter(|&i| dist[i] > 0.3).collect();
+        let found = near.iter().filter(|&&i| f.detection.sharp[i]).count();
+        let false_pos = far.iter().filter(|&&i| f.detection.sharp[i]).count();
+        assert!(found * 10 >= near.len() * 8, "{found} of {} edge points found", near.len());
+        assert!(false_pos * 100 <= far.len(), "{false_pos} of {} face points marked", far.len());
+        let sharp: Vec<usize> = (0..pts.len()).filter(|&i| f.detection.sharp[i]).collect();
+        let before: f32 = sharp.iter().map(|&i| dist[i]).sum::<f32>() / sharp.len() as f32;
+        let after: f32 = sharp.iter().map(|&i| box_edge_distance(&f.consolidated[i], &[1.0, 0.8, 0.6])).sum::<f32>()
+            / sharp.len() as f32;
+        assert!(after < 0.8 * before, "consolidation moved sharp points from {before} to {after} from the edges");
+    }
+}
+
+#[test]
+fn same_part_at_two_densities_gets_the_same_creases() {
+    // Three synthetic test-split parts sampled at 10k and at 200k points (noise 0.01): the mean
+    // F1 against the oracle's labels stays within 0.03 between the densities (the README
+    // measures 10k against 1M on 20 parts, per part and in the mean).
+    let det = LearnedDetector::embedded().unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let mut gaps = Vec::new();
+    for i in 0..3 {
+        let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, i), &Default::default());
+        sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
+        let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
+        let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+        let f1 = |n: usize| {
+            let params = sfcnet::eval::EvalParams { points: n, ..Default::default() };
+            let p = sfcnet::eval::prepare(&obj, &gt, i as usize, &params).unwrap();
+            let f = sfcnet::detect::detect_cloud(&p.points, &det).unwrap();
+            sfcnet::eval::score(&p, &f.detection.sharp, &f.consolidated, 0.0).labels.f1
+        };
+        gaps.push((f1(10_000), f1(200_000)));
+    }
+    let mean_gap = gaps.iter().map(|(a, b)| b - a).sum::<f64>() / gaps.len() as f64;
+    assert!(mean_gap.abs() < 0.03, "F1 at 10k and 200k points: {gaps:?}");
+}
+
+#[test]
+fn backends_agree_on_the_embedded_model() {
+    let devs = backends();
+    if devs.len() < 2 {
+        return;
+    }
+    let (pts, _) = noisy_box(5000, 3);
+    let raw: Vec<_> = devs.into_iter().map(|d| LearnedDetector::embedded_on(d).unwrap().raw(&pts).unwrap()).collect();
+    let worst = raw[0].logits.iter().zip(&raw[1].logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "flex and ndarray logits differ by {worst}");
 }

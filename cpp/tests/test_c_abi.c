@@ -163,6 +163,67 @@ int main(void) {
   sfcnet_cloud_free(NULL);
   CHECK(sfcnet_handoff(NULL, xyz, 0, 12, 0, &cloud) == SFCNET_ERROR_INVALID_ARGUMENT && cloud == NULL);
 
+  /* The learned method (embedded model) on a noisy box: points on its edges are found, face
+   * centres are not, and the consolidated sharp points lie closer to the edges than the raw
+   * ones (the displacement consolidates). The box is [-1,1]x[-0.8,0.8]x[-0.6,0.6], 12000
+   * points, noise U(+-0.01) in its normalised frame; distances to its edges by hand. */
+  {
+    enum { M = 12000 };
+    static float box[3 * M];
+    const float half[3] = {1.0f, 0.8f, 0.6f};
+    unsigned s = 12345u;
+#define RND() ((s = s * 1664525u + 1013904223u), (float)(s >> 8) / 16777216.0f)
+    for (size_t i = 0; i < M; i++) {
+      int face = (int)(RND() * 6.0f) % 6, axis = face / 2;
+      for (int a = 0; a < 3; a++) box[3 * i + a] = (2.0f * RND() - 1.0f) * half[a];
+      box[3 * i + axis] = (face % 2 ? 1.0f : -1.0f) * half[axis];
+      for (int a = 0; a < 3; a++) box[3 * i + a] += 0.01f * (2.0f * RND() - 1.0f);
+    }
+#undef RND
+    sfcnet_params lp;
+    CHECK(sfcnet_params_default(&lp) == SFCNET_OK);
+    lp.method = SFCNET_METHOD_LEARNED;
+    sfcnet_result *lr = NULL;
+    CHECK(sfcnet_detect(&lp, box, M, 12, &lr) == SFCNET_OK && lr != NULL);
+    if (lr) {
+      const uint8_t *lab = sfcnet_result_labels(lr);
+      const float *lc = sfcnet_result_consolidated(lr);
+      size_t near_n = 0, near_s = 0, far_n = 0, far_s = 0, ns = 0;
+      double before = 0.0, after = 0.0;
+      for (size_t i = 0; i < M; i++) {
+        /* distance to the nearest box edge: the two largest normalised overshoots */
+        float e[3], e2[3];
+        for (int a = 0; a < 3; a++) {
+          e[a] = half[a] - fabsf(box[3 * i + a]);
+          e2[a] = half[a] - fabsf(lc[3 * i + a]);
+        }
+        /* sort ascending: the smallest is the face offset, the middle one the edge distance */
+        float lo = fminf(fabsf(e[0]), fminf(fabsf(e[1]), fabsf(e[2])));
+        float hi = fmaxf(fabsf(e[0]), fmaxf(fabsf(e[1]), fabsf(e[2])));
+        float mid = fabsf(e[0]) + fabsf(e[1]) + fabsf(e[2]) - lo - hi;
+        float d = sqrtf(lo * lo + mid * mid);
+        float lo2 = fminf(fabsf(e2[0]), fminf(fabsf(e2[1]), fabsf(e2[2])));
+        float hi2 = fmaxf(fabsf(e2[0]), fmaxf(fabsf(e2[1]), fabsf(e2[2])));
+        float mid2 = fabsf(e2[0]) + fabsf(e2[1]) + fabsf(e2[2]) - lo2 - hi2;
+        if (mid < 0.02f) { near_n++; near_s += lab[i]; }
+        if (mid > 0.3f) { far_n++; far_s += lab[i]; }
+        if (lab[i]) { ns++; before += d; after += sqrtf(lo2 * lo2 + mid2 * mid2); }
+      }
+      CHECK(near_n > 0 && near_s * 10 >= near_n * 8); /* at least 80 % of edge points found */
+      CHECK(far_s * 100 <= far_n * 2);               /* at most 2 % of face points marked */
+      CHECK(ns > 0 && after < 0.8 * before);          /* moved towards the edges */
+      printf("test_c_abi: learned on a box: %zu/%zu edge points sharp, %zu/%zu face points; mean edge distance %.4f -> %.4f\n",
+             near_s, near_n, far_s, far_n, ns ? before / ns : 0.0, ns ? after / ns : 0.0);
+      sfcnet_result_free(lr);
+    }
+    lp.threshold = 1.5f;
+    CHECK(sfcnet_detect(&lp, box, M, 12, &lr) == SFCNET_ERROR_INVALID_ARGUMENT && lr == NULL);
+    lp.method = 7;
+    lp.threshold = -1.0f;
+    CHECK(sfcnet_detect(&lp, box, M, 12, &lr) == SFCNET_ERROR_INVALID_ARGUMENT);
+    CHECK(strstr(sfcnet_last_error(), "1 = learned") != NULL);
+  }
+
   /* A success clears the message. */
   CHECK(sfcnet_params_default(&params) == SFCNET_OK && sfcnet_last_error()[0] == '\0');
 

@@ -42,6 +42,9 @@ pub struct EvalArgs {
     /// Hausdorff tolerance for matching primitives to curves (normalised units).
     #[arg(long, default_value_t = sfcnet::eval::MATCH_TOLERANCE)]
     match_tol: f64,
+    /// Evaluate only the first N models.
+    #[arg(long)]
+    max_models: Option<usize>,
     /// Also write every number, per shape, as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -56,8 +59,9 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         d_max: a.dmax,
         seed: a.seed,
         extract_tolerance: a.extract.then_some(a.match_tol),
+        max_models: a.max_models,
     };
-    let n = sfcnet::abc::find_models(&a.data).map(|m| m.len()).unwrap_or(0);
+    let n = sfcnet::abc::find_models(&a.data).map(|m| m.len().min(a.max_models.unwrap_or(usize::MAX))).unwrap_or(0);
     let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
     let detectors: Vec<&dyn Detector> = dets.iter().map(|d| d.as_ref()).collect();
     let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;

@@ -64,7 +64,7 @@ pub(crate) struct ModelArgs {
     #[arg(long)]
     vcm_bin: Option<PathBuf>,
     /// VCM offset radius R, convolution radius r and edge threshold (normalised units).
-    #[arg(long, value_delimiter = ',', num_args = 3, default_values_t = [0.15, 0.04, 0.09])]
+    #[arg(long, value_delimiter = ',', default_values_t = [0.15, 0.04, 0.09])]
     vcm_params: Vec<f64>,
 }
 
@@ -137,6 +137,9 @@ impl Method {
             Method::Vcm => {
                 let bin = model.vcm_bin.clone().ok_or("--method vcm needs --vcm-bin (build benches/cgal_vcm)")?;
                 let p = &model.vcm_params;
+                if p.len() != 3 {
+                    return Err(format!("--vcm-params takes three numbers R,r,threshold; got {}", p.len()));
+                }
                 Ok(Box::new(vcm::VcmDetector { bin, offset: p[0], convolution: p[1], threshold: p[2] }))
             }
             Method::Learned => {
@@ -232,6 +235,12 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Train a learned model (SFCNet) with the point-to-feature oracle.
     Train(train::TrainArgs),
+    /// Print a model file's metadata (configuration, threshold, training record) as JSON; the
+    /// embedded model's without PATH.
+    Model {
+        /// Model file (default: the embedded model).
+        path: Option<PathBuf>,
+    },
     /// Time file I/O, kNN, the classic detector and the oracle; prints a table of medians.
     Bench {
         /// Largest cloud size to time (the table uses 10k, 100k and 1M up to this).
@@ -301,6 +310,16 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Render(args) => render::run(args, cli.quiet),
         Command::Train(args) => train::run(args, cli.quiet),
+        Command::Model { path } => {
+            let dev = burn::tensor::Device::flex();
+            let det = match path {
+                Some(p) => LearnedDetector::from_file(&p, dev),
+                None => LearnedDetector::embedded_on(dev),
+            }
+            .map_err(|e| e.to_string())?;
+            println!("{}", serde_json::to_string_pretty(det.meta()).map_err(|e| e.to_string())?);
+            Ok(())
+        }
         Command::Filters => filters::list(),
         Command::Filter(args) => filters::run_filter(args, cli.quiet),
         Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),
