@@ -293,7 +293,7 @@ fn same_part_at_two_densities_gets_the_same_creases() {
         let gt = sfcnet::abc::load(&obj, &yml).unwrap();
         let f1 = |n: usize| {
             let params = sfcnet::eval::EvalParams { points: n, ..Default::default() };
-            let p = sfcnet::eval::prepare(&obj, &gt, i as usize, &params).unwrap();
+            let p = sfcnet::eval::prepare(&obj, &gt, i, &params).unwrap();
             let f = sfcnet::detect::detect_cloud(&p.points, &det).unwrap();
             sfcnet::eval::score(&p, &f.detection.sharp, &f.consolidated, 0.0).labels.f1
         };
