@@ -34,6 +34,7 @@ pub mod io;
 pub mod learned;
 pub mod mesh;
 pub mod metrics;
+pub mod mlx;
 pub mod neighbors;
 pub mod normalize;
 pub mod ops;

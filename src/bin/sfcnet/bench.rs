@@ -101,13 +101,13 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     rows.push(training_row(repeat)?);
     let mut vcm_10k = None;
     if let Some(bin) = vcm_bin {
-        let vcm = crate::vcm::VcmDetector { bin, offset: 0.15, convolution: 0.04, threshold: 0.09 };
+        let vcm = crate::vcm::VcmDetector { bin, offset: 0.1, convolution: 0.05, threshold: 0.16 };
         let (t, m) = time(repeat.min(3), || {
             sfcnet::detect::detect_cloud(&clouds[0], &vcm).expect("bench vcm");
         });
         vcm_10k = Some(t);
         rows.push(Row {
-            what: "CGAL VCM (R 0.15, r 0.04; separate process, text I/O)".into(),
+            what: "CGAL VCM (R 0.1, r 0.05; separate process, text I/O)".into(),
             n: 10_000,
             median_ms: t,
             extra_mib: m,

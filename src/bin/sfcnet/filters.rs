@@ -18,6 +18,46 @@ pub struct FilterArgs {
     /// A parameter as key=value (repeatable); `sfcnet filters` lists them.
     #[arg(long = "param", value_name = "KEY=VALUE")]
     params: Vec<String>,
+    /// Also write the MeshLab script of this call (every parameter listed).
+    #[arg(long)]
+    save_mlx: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct MlxArgs {
+    /// MeshLab filter script (.mlx) whose filters are sfcnet operations (by MeshLab-style name).
+    script: PathBuf,
+    /// Input cloud.
+    input: PathBuf,
+    /// Output cloud.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the script as run (every parameter resolved and listed).
+    #[arg(long)]
+    save_mlx: Option<PathBuf>,
+}
+
+/// `sfcnet mlx`: runs a MeshLab filter script; nothing is written when any step fails.
+pub fn run_mlx(a: MlxArgs, quiet: bool) -> Result<(), String> {
+    let text = std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
+    let steps = sfcnet::mlx::parse(&text, &a.script.display().to_string()).map_err(|e| e.to_string())?;
+    let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
+    let out = sfcnet::mlx::run(&steps, &cloud).map_err(|e| format!("{}: {e}", a.input.display()))?;
+    write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
+    if let Some(p) = &a.save_mlx {
+        std::fs::write(p, sfcnet::mlx::write(&steps)).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
+    if !quiet {
+        let names: Vec<&str> = steps.iter().map(|s| s.op.name).collect();
+        println!(
+            "{}: {} → {} points written to {}",
+            a.input.display(),
+            names.join(" → "),
+            out.len(),
+            a.output.display()
+        );
+    }
+    Ok(())
 }
 
 /// Prints every operation with its names and parameters.
@@ -61,6 +101,10 @@ pub fn run_filter(a: FilterArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let out = run(&op, &values, &cloud).map_err(|e| format!("{}: {e}", a.input.display()))?;
     write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
+    if let Some(p) = &a.save_mlx {
+        let step = sfcnet::mlx::Step { op: op.clone(), values };
+        std::fs::write(p, sfcnet::mlx::write(&[step])).map_err(|e| format!("{}: {e}", p.display()))?;
+    }
     if !quiet {
         println!("{}: {} → {} points written to {}", a.input.display(), op.name, out.len(), a.output.display());
     }

@@ -63,8 +63,9 @@ pub(crate) struct ModelArgs {
     /// The CGAL VCM harness for --method vcm (built from benches/cgal_vcm).
     #[arg(long)]
     vcm_bin: Option<PathBuf>,
-    /// VCM offset radius R, convolution radius r and edge threshold (normalised units).
-    #[arg(long, value_delimiter = ',', default_values_t = [0.15, 0.04, 0.09])]
+    /// VCM offset radius R, convolution radius r and edge threshold (normalised units; the
+    /// defaults are the best of benches/tune_vcm.sh on the validation split).
+    #[arg(long, value_delimiter = ',', default_values_t = [0.1, 0.05, 0.16])]
     vcm_params: Vec<f64>,
 }
 
@@ -227,6 +228,8 @@ enum Command {
     Filters,
     /// Run one registered operation by name with typed `--param key=value` parameters.
     Filter(filters::FilterArgs),
+    /// Run a MeshLab filter script (.mlx) of registered operations.
+    Mlx(filters::MlxArgs),
     /// Draw a cloud, its sharp points and optionally its primitives into a PNG.
     Render(render::RenderArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
@@ -322,6 +325,7 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Filters => filters::list(),
         Command::Filter(args) => filters::run_filter(args, cli.quiet),
+        Command::Mlx(args) => filters::run_mlx(args, cli.quiet),
         Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),
     }
 }
