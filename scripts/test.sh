@@ -32,6 +32,11 @@ if ! python3 -c "import open3d" >/dev/null 2>&1; then
   say "installing open3d-cpu from PyPI"
   python3 -m pip install -q open3d-cpu==0.20.0
 fi
+# PyYAML and jsonschema check the published pipeline schema against the YAML examples.
+if ! python3 -c "import yaml, jsonschema" >/dev/null 2>&1; then
+  say "installing PyYAML and jsonschema from PyPI"
+  python3 -m pip install -q PyYAML==6.0.2 jsonschema==4.23.0
+fi
 
 need_rust_component fmt rustfmt
 need_rust_component clippy clippy

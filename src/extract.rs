@@ -261,6 +261,18 @@ fn fit_circle(q: &[V], max_r: f64) -> Option<Model> {
     (r > 0.0 && r < max_r).then_some(Model::Circle { c, n, r })
 }
 
+/// Primitives of the sharp points of a cloud in the user's coordinates (`points` and `sharp`
+/// per point; `norm` the cloud's normalisation), with the default parameters: what pictures
+/// and quick looks draw.
+pub fn primitives_of_sharp(points: &[[f32; 3]], sharp: &[bool], norm: &crate::Normalization) -> Vec<Primitive> {
+    let pts: Vec<[f32; 3]> = points.iter().zip(sharp).filter(|(_, s)| **s).map(|(p, _)| norm.apply(*p)).collect();
+    extract(&pts, 1.0, &ExtractParams::default())
+        .primitives
+        .into_iter()
+        .map(|e| e.primitive.denormalized(norm))
+        .collect()
+}
+
 /// Fits primitives to `points`.
 ///
 /// # Arguments

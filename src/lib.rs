@@ -40,6 +40,7 @@ pub mod normalize;
 pub mod ops;
 pub mod oracle;
 pub mod output;
+pub mod pipeline;
 pub mod progress;
 pub mod render;
 pub mod sampling;

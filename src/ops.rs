@@ -73,6 +73,11 @@ pub enum ParamType {
     },
     /// `RichEnum` with these choices.
     Enum(&'static [&'static str]),
+    /// A file path: `RichOpenFile` for a file read, `RichSaveFile` for one written.
+    Path {
+        /// Whether the file is written.
+        save: bool,
+    },
 }
 
 impl ParamType {
@@ -83,6 +88,8 @@ impl ParamType {
             ParamType::Int { .. } => "RichInt",
             ParamType::Float { .. } => "RichFloat",
             ParamType::Enum(_) => "RichEnum",
+            ParamType::Path { save: false } => "RichOpenFile",
+            ParamType::Path { save: true } => "RichSaveFile",
         }
     }
 }
@@ -98,6 +105,8 @@ pub enum Value {
     Float(f64),
     /// One of an enum's choices.
     Enum(String),
+    /// A file path.
+    Path(String),
 }
 
 impl std::fmt::Display for Value {
@@ -106,7 +115,7 @@ impl std::fmt::Display for Value {
             Value::Bool(b) => write!(f, "{b}"),
             Value::Int(i) => write!(f, "{i}"),
             Value::Float(x) => write!(f, "{x}"),
-            Value::Enum(s) => write!(f, "{s}"),
+            Value::Enum(s) | Value::Path(s) => write!(f, "{s}"),
         }
     }
 }
@@ -149,6 +158,12 @@ impl ParamSpec {
                     return Err(bad(format!("{v} is outside [{min}, {max}]")));
                 }
                 Ok(Value::Float(v))
+            }
+            ParamType::Path { .. } => {
+                if text.is_empty() {
+                    return Err(bad("an empty path".into()));
+                }
+                Ok(Value::Path(text.into()))
             }
             ParamType::Enum(choices) => {
                 if choices.contains(&text) {
@@ -202,9 +217,52 @@ fn detection_params() -> Vec<ParamSpec> {
     ]
 }
 
+fn points_param() -> ParamSpec {
+    ParamSpec {
+        name: "points",
+        human: "Number of points (0: all)",
+        kind: ParamType::Int { min: 0, max: i64::MAX },
+        default: Value::Int(0),
+        help: "Farthest-point subsampling to this many points; 0 keeps all.",
+    }
+}
+
+fn path_param(save: bool, help: &'static str) -> ParamSpec {
+    ParamSpec {
+        name: "filename",
+        human: if save { "Output file" } else { "Input file" },
+        kind: ParamType::Path { save },
+        default: Value::Path(if save { "out.ply".into() } else { "in.ply".into() }),
+        help,
+    }
+}
+
 /// Every operation, in a stable order.
 pub fn registry() -> Vec<OpSpec> {
     vec![
+        OpSpec {
+            name: "read",
+            human: "File: Import Point Cloud",
+            python: "load_new_point_cloud",
+            description: "Reads a cloud (PLY, PCD, XYZ/TXT, OBJ by extension); replaces the current one.",
+            params: vec![path_param(false, "The file to read.")],
+        },
+        OpSpec {
+            name: "write",
+            human: "File: Export Point Cloud",
+            python: "save_current_point_cloud",
+            description: "Writes the current cloud (PLY, PCD, XYZ by extension) and passes it on unchanged.",
+            params: vec![
+                path_param(true, "The file to write."),
+                ParamSpec {
+                    name: "ascii",
+                    human: "Text encoding",
+                    kind: ParamType::Bool,
+                    default: Value::Bool(false),
+                    help: "Write PLY/PCD as text instead of binary.",
+                },
+            ],
+        },
         OpSpec {
             name: "normalize",
             human: "Point Set: Normalize to Unit Box",
@@ -269,13 +327,7 @@ pub fn registry() -> Vec<OpSpec> {
             description: "Moves sharp points onto their creases, subsamples, and adds normals oriented over the whole cloud (the reconstruction hand-off).",
             params: {
                 let mut p = detection_params();
-                p.push(ParamSpec {
-                    name: "points",
-                    human: "Number of points (0: all)",
-                    kind: ParamType::Int { min: 0, max: i64::MAX },
-                    default: Value::Int(0),
-                    help: "Farthest-point subsampling to this many points; 0 keeps all.",
-                });
+                p.push(points_param());
                 p.push(ParamSpec {
                     name: "join",
                     human: "Keep original sharp points",
@@ -285,6 +337,68 @@ pub fn registry() -> Vec<OpSpec> {
                 });
                 p
             },
+        },
+        OpSpec {
+            name: "reconstruction_handoff",
+            human: "Point Set: Reconstruction Hand-off (Screened Poisson)",
+            python: "generate_reconstruction_handoff",
+            description: "Consolidates as `consolidate` does and writes a MeshLab Screened Poisson script for the result (run it with `meshlabserver -i CLOUD -o MESH -s SCRIPT`).",
+            params: {
+                let mut p = detection_params();
+                p.push(points_param());
+                p.push(ParamSpec {
+                    name: "script",
+                    human: "Reconstruction script",
+                    kind: ParamType::Path { save: true },
+                    default: Value::Path("poisson.mlx".into()),
+                    help: "Where the MeshLab Screened Poisson script is written.",
+                });
+                p.push(ParamSpec {
+                    name: "depth",
+                    human: "Reconstruction depth",
+                    kind: ParamType::Int { min: 1, max: 16 },
+                    default: Value::Int(8),
+                    help: "Octree depth of the Screened Poisson reconstruction.",
+                });
+                p
+            },
+        },
+        OpSpec {
+            name: "render",
+            human: "Render: Save Snapshot (PNG)",
+            python: "save_snapshot",
+            description: "Draws the cloud into a PNG (sharp points red from a `sharp` attribute, others grey; optionally the extracted primitives in blue) and passes it on unchanged.",
+            params: vec![
+                path_param(true, "The PNG to write."),
+                ParamSpec {
+                    name: "view",
+                    human: "View",
+                    kind: ParamType::Enum(&["iso", "top", "front", "side"]),
+                    default: Value::Enum("iso".into()),
+                    help: "Viewing direction.",
+                },
+                ParamSpec {
+                    name: "width",
+                    human: "Width (pixels)",
+                    kind: ParamType::Int { min: 1, max: 16384 },
+                    default: Value::Int(1024),
+                    help: "Image width.",
+                },
+                ParamSpec {
+                    name: "height",
+                    human: "Height (pixels)",
+                    kind: ParamType::Int { min: 1, max: 16384 },
+                    default: Value::Int(768),
+                    help: "Image height.",
+                },
+                ParamSpec {
+                    name: "primitives",
+                    human: "Draw primitives",
+                    kind: ParamType::Bool,
+                    default: Value::Bool(false),
+                    help: "Extract segments and circles from the sharp points and draw them.",
+                },
+            ],
         },
         OpSpec {
             name: "extract_primitives",
@@ -391,6 +505,10 @@ fn int(values: &[(&'static str, Value)], name: &str) -> i64 {
     }
 }
 
+fn text(values: &[(&'static str, Value)], name: &str) -> String {
+    get(values, name).to_string()
+}
+
 fn float(values: &[(&'static str, Value)], name: &str) -> f64 {
     match get(values, name) {
         Value::Float(x) => *x,
@@ -431,6 +549,49 @@ fn voxel_centroids(points: &[[f32; 3]], fraction: f64) -> Vec<[f32; 3]> {
 pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) -> Result<PointCloud, OpError> {
     let fail = |reason: String| OpError::Failed { op: op.name.into(), reason };
     match op.name {
+        "read" => {
+            let path = text(values, "filename");
+            crate::io::read_cloud(std::path::Path::new(&path), None).map_err(|e| fail(e.to_string()))
+        }
+        "write" => {
+            let path = text(values, "filename");
+            let opts =
+                crate::io::WriteOptions { ascii: matches!(get(values, "ascii"), Value::Bool(true)), big_endian: false };
+            crate::io::write_cloud(std::path::Path::new(&path), cloud, None, opts).map_err(|e| fail(e.to_string()))?;
+            Ok(cloud.clone())
+        }
+        "reconstruction_handoff" => {
+            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
+                .map_err(|e| fail(e.to_string()))?;
+            let n = int(values, "points") as usize;
+            let out = handoff_cloud(cloud, &f, SharpPoints::Replace, (n > 0).then_some(n), 12, 0)
+                .map_err(|e| fail(e.to_string()))?;
+            let p = crate::handoff::PoissonParams { depth: int(values, "depth") as u32, ..Default::default() };
+            let script = text(values, "script");
+            std::fs::write(&script, crate::handoff::screened_poisson_mlx(&p))
+                .map_err(|e| fail(format!("{script}: {e}")))?;
+            Ok(out)
+        }
+        "render" => {
+            let n = cloud.len();
+            let sharp: Vec<bool> = match cloud.attribute("sharp") {
+                Some(a) => (0..n).map(|i| a.get(i) != 0.0).collect(),
+                None => vec![false; n],
+            };
+            let prims = if matches!(get(values, "primitives"), Value::Bool(true)) {
+                let norm = Normalization::fit(cloud.positions()).map_err(|e| fail(e.to_string()))?;
+                crate::extract::primitives_of_sharp(cloud.positions(), &sharp, &norm)
+            } else {
+                Vec::new()
+            };
+            let view = crate::render::View::from_name(&text(values, "view")).unwrap_or(crate::render::View::Iso);
+            let (w, h) = (int(values, "width") as usize, int(values, "height") as usize);
+            let img = crate::render::render(cloud.positions(), &sharp, &prims, view, w, h)
+                .map_err(|e| fail(e.to_string()))?;
+            let path = text(values, "filename");
+            crate::render::write_png(std::path::Path::new(&path), &img, w, h).map_err(|e| fail(e.to_string()))?;
+            Ok(cloud.clone())
+        }
         "normalize" => {
             let norm = Normalization::fit(cloud.positions()).map_err(|e| fail(e.to_string()))?;
             let mut out = cloud.clone();

@@ -70,7 +70,7 @@ pub fn list() -> Result<(), String> {
                 sfcnet::ops::ParamType::Int { min, max } => format!(" in [{min}, {max}]"),
                 sfcnet::ops::ParamType::Float { min, max } => format!(" in [{min}, {max}]"),
                 sfcnet::ops::ParamType::Enum(c) => format!(" one of {}", c.join("|")),
-                sfcnet::ops::ParamType::Bool => String::new(),
+                sfcnet::ops::ParamType::Bool | sfcnet::ops::ParamType::Path { .. } => String::new(),
             };
             println!(
                 "    --param {}=…  {} ({}{range}, default {}): {}",
@@ -109,4 +109,43 @@ pub fn run_filter(a: FilterArgs, quiet: bool) -> Result<(), String> {
         println!("{}: {} → {} points written to {}", a.input.display(), op.name, out.len(), a.output.display());
     }
     Ok(())
+}
+
+/// `sfcnet pipeline run`: validates everything first, then runs one job per input file; a
+/// failing input is reported and the others go on.
+pub fn run_pipeline(path: &std::path::Path, sets: &[String], dry_run: bool, quiet: bool) -> Result<(), String> {
+    use sfcnet::pipeline::{describe, jobs, parse, run_job};
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let p = parse(&text, &path.display().to_string(), sets).map_err(|e| e.to_string())?;
+    let jobs = jobs(&p).map_err(|e| e.to_string())?;
+    if dry_run {
+        for j in &jobs {
+            print!("{}", describe(j));
+        }
+        println!("{} stage(s), {} input(s): valid (nothing run)", p.stages.len(), jobs.len());
+        return Ok(());
+    }
+    let pb = sfcnet::progress::bar(jobs.len() as u64, "pipeline", quiet);
+    let mut failed = Vec::new();
+    let mut written = 0;
+    for j in &jobs {
+        match run_job(j) {
+            Ok(files) => written += files.len(),
+            Err(e) => {
+                pb.suspend(|| eprintln!("{}: {e}", j.input.display()));
+                failed.push(j.input.clone());
+            }
+        }
+        pb.inc(1);
+    }
+    pb.finish_and_clear();
+    if !quiet {
+        println!(
+            "{} input(s): {} done, {} failed; {written} file(s) written",
+            jobs.len(),
+            jobs.len() - failed.len(),
+            failed.len()
+        );
+    }
+    if failed.is_empty() { Ok(()) } else { Err(format!("{} of {} inputs failed", failed.len(), jobs.len())) }
 }

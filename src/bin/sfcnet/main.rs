@@ -181,6 +181,23 @@ impl From<FormatArg> for Format {
 }
 
 #[derive(Subcommand)]
+enum PipelineCommand {
+    /// Validate and run a pipeline (once per file its reader's glob matches).
+    Run {
+        /// The pipeline (YAML).
+        pipeline: PathBuf,
+        /// Override a stage option: TAG.OPTION=VALUE (repeatable).
+        #[arg(long = "set", value_name = "TAG.OPTION=VALUE")]
+        sets: Vec<String>,
+        /// Validate and print the plan; run nothing.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Print the JSON Schema of the pipeline format (docs/pipeline.schema.json).
+    Schema,
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// Label every point sharp or smooth and write the annotated cloud.
     ///
@@ -230,6 +247,11 @@ enum Command {
     Filter(filters::FilterArgs),
     /// Run a MeshLab filter script (.mlx) of registered operations.
     Mlx(filters::MlxArgs),
+    /// YAML pipelines (docs/pipelines.md).
+    Pipeline {
+        #[command(subcommand)]
+        command: PipelineCommand,
+    },
     /// Draw a cloud, its sharp points and optionally its primitives into a PNG.
     Render(render::RenderArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
@@ -326,6 +348,13 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Filters => filters::list(),
         Command::Filter(args) => filters::run_filter(args, cli.quiet),
         Command::Mlx(args) => filters::run_mlx(args, cli.quiet),
+        Command::Pipeline { command: PipelineCommand::Run { pipeline, sets, dry_run } } => {
+            filters::run_pipeline(&pipeline, &sets, dry_run, cli.quiet)
+        }
+        Command::Pipeline { command: PipelineCommand::Schema } => {
+            println!("{}", serde_json::to_string_pretty(&sfcnet::pipeline::json_schema()).map_err(|e| e.to_string())?);
+            Ok(())
+        }
         Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),
     }
 }

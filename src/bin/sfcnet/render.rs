@@ -38,14 +38,7 @@ pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
     let prims = if a.primitives {
-        let norm = f.normalization;
-        let sharp: Vec<[f32; 3]> =
-            (0..cloud.len()).filter(|&i| f.detection.sharp[i]).map(|i| norm.apply(f.consolidated[i])).collect();
-        sfcnet::extract::extract(&sharp, 1.0, &Default::default())
-            .primitives
-            .into_iter()
-            .map(|e| e.primitive.denormalized(&norm))
-            .collect()
+        sfcnet::extract::primitives_of_sharp(&f.consolidated, &f.detection.sharp, &f.normalization)
     } else {
         Vec::new()
     };

@@ -1,0 +1,488 @@
+//! YAML pipelines in the spirit of PDAL's: a mapping whose `pipeline:` key lists stages, each
+//! with a `type`, an optional `tag`, optional `inputs` (tags of earlier stages; the previous
+//! stage by default) and snake_case `options`. Every stage is an operation of the registry
+//! ([`crate::ops`]), so names, defaults, ranges and help are the registry's. The schema is
+//! documented in `docs/pipelines.md` and published as `docs/pipeline.schema.json`.
+//!
+//! Stage types: `readers.ply|pcd|xyz|obj` (option `filename`, a glob pattern allowed: the
+//! pipeline then runs once per matched file), `filters.<operation>` for every registry operation
+//! (`filters.primitives` = `extract_primitives`), `handoff.reconstruction`,
+//! `writers.ply|pcd|xyz` (`filename`, `ascii`) and `writers.png` (`filename`, `view`, `width`,
+//! `height`, `primitives`). In writer file names `{stem}` is replaced by the input file's stem.
+//!
+//! Everything is validated before anything runs, with the line and column of the offending
+//! YAML node and the expected type or the valid names. A run keeps every output in a staging
+//! folder until all stages of that input succeeded, then moves them into place: a failing input
+//! writes nothing, and the other inputs' results are kept.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use serde_saphyr::Spanned;
+use thiserror::Error;
+
+use crate::ops::{OpSpec, ParamType, Value, find, registry};
+
+/// The pipeline format version this build reads.
+pub const VERSION: u32 = 1;
+
+/// Errors of a pipeline, each with its place in the YAML.
+#[derive(Debug, Error, PartialEq)]
+pub enum PipelineError {
+    /// The YAML does not have the pipeline's shape (the parser's message has the place).
+    #[error("{origin}: {reason}")]
+    Yaml {
+        /// The file.
+        origin: String,
+        /// What is wrong, with line and column.
+        reason: String,
+    },
+    /// A well-formed pipeline with an invalid stage, option or reference.
+    #[error("{origin}:{line}:{column}: {reason}")]
+    At {
+        /// The file.
+        origin: String,
+        /// 1-based line.
+        line: u64,
+        /// 1-based column.
+        column: u64,
+        /// What is wrong, with the expected type or the valid names.
+        reason: String,
+    },
+    /// A `--set` override that does not apply.
+    #[error("--set {set}: {reason}")]
+    Set {
+        /// The override.
+        set: String,
+        /// Why.
+        reason: String,
+    },
+    /// A glob pattern without a match, or an unreadable pattern.
+    #[error("{0}")]
+    Input(String),
+}
+
+/// An option value as written in YAML.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+enum Scalar {
+    Bool(bool),
+    Int(i64),
+    Float(f64),
+    Text(String),
+}
+
+impl Scalar {
+    fn text(&self) -> String {
+        match self {
+            Scalar::Bool(b) => b.to_string(),
+            Scalar::Int(i) => i.to_string(),
+            Scalar::Float(x) => x.to_string(),
+            Scalar::Text(s) => s.clone(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FileDef {
+    version: Option<Spanned<u32>>,
+    pipeline: Vec<Spanned<StageDef>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StageDef {
+    #[serde(rename = "type")]
+    kind: Spanned<String>,
+    tag: Option<Spanned<String>>,
+    inputs: Option<Vec<Spanned<String>>>,
+    #[serde(default)]
+    options: HashMap<Spanned<String>, Spanned<Scalar>>,
+}
+
+/// One validated stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stage {
+    /// The stage type as written (`filters.sharp_features`).
+    pub kind: String,
+    /// Its tag (given, or `stageN`).
+    pub tag: String,
+    /// Index of the stage whose output it takes (`None` for readers).
+    pub input: Option<usize>,
+    /// The registry operation it runs.
+    pub op: OpSpec,
+    /// Every parameter's value, in declaration order.
+    pub values: Vec<(&'static str, Value)>,
+    /// Where the stage is defined (line, column).
+    pub at: (u64, u64),
+}
+
+/// A validated pipeline.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pipeline {
+    /// The stages in order.
+    pub stages: Vec<Stage>,
+}
+
+/// The stage types and the operation each runs.
+pub fn stage_types() -> Vec<(String, &'static str)> {
+    let mut v: Vec<(String, &'static str)> =
+        ["ply", "pcd", "xyz", "obj"].iter().map(|f| (format!("readers.{f}"), "read")).collect();
+    for op in registry() {
+        if !matches!(op.name, "read" | "write" | "render" | "reconstruction_handoff") {
+            v.push((format!("filters.{}", op.name), op.name));
+        }
+    }
+    v.push(("filters.primitives".into(), "extract_primitives"));
+    v.push(("handoff.reconstruction".into(), "reconstruction_handoff"));
+    for f in ["ply", "pcd", "xyz"] {
+        v.push((format!("writers.{f}"), "write"));
+    }
+    v.push(("writers.png".into(), "render"));
+    v
+}
+
+fn op_of(kind: &str) -> Option<OpSpec> {
+    stage_types().into_iter().find(|(k, _)| k == kind).and_then(|(_, op)| find(op).ok())
+}
+
+/// Parses and validates a pipeline; `sets` are `tag.option=value` overrides.
+///
+/// # Errors
+/// [`PipelineError`] with the place and the expected type or valid names: YAML of the wrong
+/// shape, an unknown version, stage type, option or tag, a value of the wrong type or out of
+/// range, a reader that takes inputs, an input that is not an earlier stage (which is also what
+/// rules out cycles), a reader extension that does not match its type, or a pipeline without a
+/// reader.
+pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, PipelineError> {
+    let file: FileDef = serde_saphyr::from_str(text)
+        .map_err(|e| PipelineError::Yaml { origin: origin.into(), reason: e.to_string() })?;
+    let at = |line: u64, column: u64, reason: String| PipelineError::At { origin: origin.into(), line, column, reason };
+    if let Some(v) = &file.version
+        && v.value != VERSION
+    {
+        return Err(at(
+            v.referenced.line(),
+            v.referenced.column(),
+            format!("version {} is not supported (this build reads {VERSION})", v.value),
+        ));
+    }
+    if file.pipeline.is_empty() {
+        return Err(PipelineError::Yaml { origin: origin.into(), reason: "the pipeline has no stage".into() });
+    }
+    let mut overrides: Vec<(String, String, String, bool)> = Vec::new();
+    for s in sets {
+        let (lhs, value) = s
+            .split_once('=')
+            .ok_or_else(|| PipelineError::Set { set: s.clone(), reason: "expected TAG.OPTION=VALUE".into() })?;
+        let (tag, opt) = lhs
+            .split_once('.')
+            .ok_or_else(|| PipelineError::Set { set: s.clone(), reason: "expected TAG.OPTION=VALUE".into() })?;
+        overrides.push((tag.trim().into(), opt.trim().into(), value.trim().into(), false));
+    }
+    let types: Vec<String> = stage_types().into_iter().map(|(k, _)| k).collect();
+    let mut stages: Vec<Stage> = Vec::new();
+    for (i, sd) in file.pipeline.iter().enumerate() {
+        let def = &sd.value;
+        let (line, col) = (def.kind.referenced.line(), def.kind.referenced.column());
+        let kind = def.kind.value.as_str();
+        let op = op_of(kind)
+            .ok_or_else(|| at(line, col, format!("unknown stage type `{kind}`; valid: {}", types.join(", "))))?;
+        let tag = def.tag.as_ref().map_or_else(|| format!("stage{}", i + 1), |t| t.value.clone());
+        if let Some(t) = &def.tag
+            && stages.iter().any(|s| s.tag == t.value)
+        {
+            return Err(at(t.referenced.line(), t.referenced.column(), format!("tag `{}` is used twice", t.value)));
+        }
+        let is_reader = op.name == "read";
+        let input = match (&def.inputs, is_reader) {
+            (Some(list), true) if !list.is_empty() => {
+                return Err(at(
+                    list[0].referenced.line(),
+                    list[0].referenced.column(),
+                    format!("a reader takes no inputs (`{kind}`)"),
+                ));
+            }
+            (_, true) => None,
+            (Some(list), false) => {
+                if list.len() != 1 {
+                    let (l, c) = list.first().map_or((line, col), |x| (x.referenced.line(), x.referenced.column()));
+                    return Err(at(l, c, format!("`{kind}` takes exactly one input, {} given", list.len())));
+                }
+                let name = &list[0];
+                let j = stages.iter().position(|s| s.tag == name.value).ok_or_else(|| {
+                    let known: Vec<&str> = stages.iter().map(|s| s.tag.as_str()).collect();
+                    at(
+                        name.referenced.line(),
+                        name.referenced.column(),
+                        format!(
+                            "input `{}` is not an earlier stage (inputs must come before, which also rules out cycles); earlier tags: {}",
+                            name.value,
+                            if known.is_empty() { "none".into() } else { known.join(", ") }
+                        ),
+                    )
+                })?;
+                Some(j)
+            }
+            (None, false) => {
+                if i == 0 {
+                    return Err(at(
+                        line,
+                        col,
+                        format!("`{kind}` needs an input, and it is the first stage: start with a reader"),
+                    ));
+                }
+                Some(i - 1)
+            }
+        };
+        let mut values: Vec<(&'static str, Value)> = op.params.iter().map(|p| (p.name, p.default.clone())).collect();
+        let mut opts: Vec<(&Spanned<String>, &Spanned<Scalar>)> = def.options.iter().collect();
+        opts.sort_by_key(|(k, _)| (k.referenced.line(), k.referenced.column()));
+        let known = || op.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ");
+        let mut seen_filename = false;
+        for (k, v) in opts {
+            let pi = op.params.iter().position(|p| p.name == k.value).ok_or_else(|| {
+                at(
+                    k.referenced.line(),
+                    k.referenced.column(),
+                    format!("`{kind}` has no option `{}`; valid: {}", k.value, known()),
+                )
+            })?;
+            let spec = &op.params[pi];
+            if let (ParamType::Path { .. }, Scalar::Text(_)) | (ParamType::Enum(_), Scalar::Text(_)) =
+                (&spec.kind, &v.value)
+            {
+            } else if matches!(spec.kind, ParamType::Path { .. } | ParamType::Enum(_)) {
+                return Err(at(
+                    v.referenced.line(),
+                    v.referenced.column(),
+                    format!("option `{}` expects a string ({})", spec.name, spec.kind.meshlab()),
+                ));
+            }
+            values[pi].1 = spec
+                .parse(op.name, &v.value.text())
+                .map_err(|e| at(v.referenced.line(), v.referenced.column(), e.to_string()))?;
+            seen_filename |= spec.name == "filename";
+        }
+        for o in overrides.iter_mut().filter(|o| o.0 == tag) {
+            let pi = op.params.iter().position(|p| p.name == o.1).ok_or_else(|| PipelineError::Set {
+                set: format!("{}.{}={}", o.0, o.1, o.2),
+                reason: format!("`{kind}` has no option `{}`; valid: {}", o.1, known()),
+            })?;
+            values[pi].1 = op.params[pi]
+                .parse(op.name, &o.2)
+                .map_err(|e| PipelineError::Set { set: format!("{}.{}={}", o.0, o.1, o.2), reason: e.to_string() })?;
+            seen_filename |= o.1 == "filename";
+            o.3 = true;
+        }
+        if op.params.iter().any(|p| p.name == "filename") && !seen_filename {
+            return Err(at(line, col, format!("`{kind}` needs the option `filename`")));
+        }
+        if let (Some(ext), true) = (
+            kind.strip_prefix("readers.").or_else(|| kind.strip_prefix("writers.")),
+            op.params.iter().any(|p| p.name == "filename"),
+        ) {
+            let f = values.iter().find(|(n, _)| *n == "filename").map(|(_, v)| v.to_string()).unwrap_or_default();
+            let fext = Path::new(&f).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+            let ok = fext == ext || (ext == "xyz" && fext == "txt");
+            if !ok {
+                return Err(at(line, col, format!("`{kind}` expects a .{ext} file name, got `{f}`")));
+            }
+        }
+        stages.push(Stage { kind: kind.into(), tag, input, op, values, at: (line, col) });
+    }
+    if let Some(o) = overrides.iter().find(|o| !o.3) {
+        let tags: Vec<&str> = stages.iter().map(|s| s.tag.as_str()).collect();
+        return Err(PipelineError::Set {
+            set: format!("{}.{}={}", o.0, o.1, o.2),
+            reason: format!("no stage is tagged `{}`; tags: {}", o.0, tags.join(", ")),
+        });
+    }
+    if !stages.iter().any(|s| s.op.name == "read") {
+        return Err(PipelineError::Yaml {
+            origin: origin.into(),
+            reason: "the pipeline has no reader (readers.ply, …)".into(),
+        });
+    }
+    Ok(Pipeline { stages })
+}
+
+/// One run of a pipeline: the input files substituted into its readers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Job {
+    /// The input this run is named after (the first reader's file).
+    pub input: PathBuf,
+    /// The stages with file names resolved.
+    pub stages: Vec<Stage>,
+}
+
+fn value_of<'a>(s: &'a Stage, name: &str) -> Option<&'a Value> {
+    s.values.iter().find(|(n, _)| *n == name).map(|(_, v)| v)
+}
+
+/// Expands the first reader's glob into one job per file, substituting `{stem}` into every
+/// written path.
+///
+/// # Errors
+/// A bad pattern, or a pattern that matches nothing.
+pub fn jobs(p: &Pipeline) -> Result<Vec<Job>, PipelineError> {
+    let ri = p.stages.iter().position(|s| s.op.name == "read").unwrap_or(0);
+    let pattern = value_of(&p.stages[ri], "filename").map(|v| v.to_string()).unwrap_or_default();
+    let files: Vec<PathBuf> = if pattern.contains(['*', '?', '[']) {
+        let mut f: Vec<PathBuf> = glob::glob(&pattern)
+            .map_err(|e| PipelineError::Input(format!("pattern `{pattern}`: {e}")))?
+            .filter_map(Result::ok)
+            .collect();
+        f.sort();
+        if f.is_empty() {
+            return Err(PipelineError::Input(format!("pattern `{pattern}` matches no file")));
+        }
+        f
+    } else {
+        vec![PathBuf::from(&pattern)]
+    };
+    Ok(files
+        .into_iter()
+        .map(|file| {
+            let stem = file.file_stem().and_then(|s| s.to_str()).unwrap_or("out").to_string();
+            let stages = p
+                .stages
+                .iter()
+                .enumerate()
+                .map(|(i, s)| {
+                    let mut s = s.clone();
+                    for (spec, (_, v)) in s.op.params.iter().zip(s.values.iter_mut()) {
+                        match (&spec.kind, &*v) {
+                            (ParamType::Path { save: false }, _) if i == ri => {
+                                *v = Value::Path(file.display().to_string())
+                            }
+                            (ParamType::Path { save: true }, Value::Path(t)) => {
+                                *v = Value::Path(t.replace("{stem}", &stem))
+                            }
+                            _ => {}
+                        }
+                    }
+                    s
+                })
+                .collect();
+            Job { input: file, stages }
+        })
+        .collect())
+}
+
+/// Runs one job: every output goes to a staging folder first and is moved into place only when
+/// all stages succeeded. Returns the files written.
+///
+/// # Errors
+/// The first failing stage, named by its tag and type.
+pub fn run_job(job: &Job) -> Result<Vec<PathBuf>, String> {
+    let staging = tempfile::tempdir().map_err(|e| e.to_string())?;
+    let mut moves: Vec<(PathBuf, PathBuf)> = Vec::new();
+    let mut outputs: Vec<Option<crate::PointCloud>> = vec![None; job.stages.len()];
+    for (i, s) in job.stages.iter().enumerate() {
+        let mut values = s.values.clone();
+        for (spec, (_, v)) in s.op.params.iter().zip(values.iter_mut()) {
+            if let (ParamType::Path { save: true }, Value::Path(t)) = (&spec.kind, &*v) {
+                let ext = Path::new(t).extension().and_then(|e| e.to_str()).unwrap_or("out");
+                let tmp = staging.path().join(format!("{}.{ext}", moves.len()));
+                moves.push((tmp.clone(), PathBuf::from(t)));
+                *v = Value::Path(tmp.display().to_string());
+            }
+        }
+        let empty = crate::PointCloud::default();
+        let input = match s.input {
+            Some(j) => outputs[j].as_ref().ok_or_else(|| format!("stage `{}`: its input did not run", s.tag))?,
+            None => &empty,
+        };
+        let out = crate::ops::run(&s.op, &values, input).map_err(|e| format!("stage `{}` ({}): {e}", s.tag, s.kind))?;
+        outputs[i] = Some(out);
+    }
+    let mut written = Vec::new();
+    for (tmp, dst) in moves {
+        if let Some(parent) = dst.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+        }
+        if std::fs::rename(&tmp, &dst).is_err() {
+            std::fs::copy(&tmp, &dst).map_err(|e| format!("{}: {e}", dst.display()))?;
+        }
+        written.push(dst);
+    }
+    Ok(written)
+}
+
+/// A readable plan of a job (`--dry-run`).
+pub fn describe(job: &Job) -> String {
+    let mut out = format!("{}:\n", job.input.display());
+    for s in &job.stages {
+        let from = s.input.map_or(String::new(), |j| format!(" <- {}", job.stages[j].tag));
+        let opts: Vec<String> = s.values.iter().map(|(n, v)| format!("{n}={v}")).collect();
+        out.push_str(&format!("  {} [{}]{from}: {}\n", s.kind, s.tag, opts.join(" ")));
+    }
+    out
+}
+
+/// The JSON Schema (draft 2020-12) of the pipeline format, generated from the registry so that
+/// it cannot drift from what [`parse`] accepts (`docs/pipeline.schema.json` is this, checked by
+/// a test).
+pub fn json_schema() -> serde_json::Value {
+    use serde_json::json;
+    let param = |p: &crate::ops::ParamSpec| {
+        let mut s = match &p.kind {
+            ParamType::Bool => json!({"type": "boolean"}),
+            ParamType::Int { min, max } => json!({"type": "integer", "minimum": min, "maximum": max}),
+            ParamType::Float { min, max } => json!({"type": "number", "minimum": min, "maximum": max}),
+            ParamType::Enum(c) => json!({"enum": c}),
+            ParamType::Path { .. } => json!({"type": "string", "minLength": 1}),
+        };
+        s["description"] = json!(p.help);
+        s["default"] = match &p.default {
+            Value::Bool(b) => json!(b),
+            Value::Int(i) => json!(i),
+            Value::Float(x) => json!(x),
+            Value::Enum(t) | Value::Path(t) => json!(t),
+        };
+        s
+    };
+    let stages: Vec<serde_json::Value> = stage_types()
+        .into_iter()
+        .filter_map(|(kind, op)| find(op).ok().map(|o| (kind, o)))
+        .map(|(kind, op)| {
+            let props: serde_json::Map<String, serde_json::Value> = op.params.iter().map(|p| (p.name.to_string(), param(p))).collect();
+            let mut opts = json!({"type": "object", "additionalProperties": false, "properties": props});
+            if op.params.iter().any(|p| p.name == "filename") {
+                opts["required"] = json!(["filename"]);
+            }
+            let mut stage = json!({
+                "type": "object",
+                "description": op.description,
+                "additionalProperties": false,
+                "required": ["type"],
+                "properties": {
+                    "type": {"const": kind},
+                    "tag": {"type": "string", "minLength": 1},
+                    "inputs": {"type": "array", "items": {"type": "string"}, "maxItems": if op.name == "read" { 0 } else { 1 }},
+                    "options": opts
+                }
+            });
+            if op.params.iter().any(|p| p.name == "filename") {
+                stage["required"] = json!(["type", "options"]);
+            }
+            stage
+        })
+        .collect();
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "https://github.com/sfcnet/sfcnet/docs/pipeline.schema.json",
+        "title": "sfcnet pipeline",
+        "description": "A YAML (or JSON) pipeline for `sfcnet pipeline run`: stages run in order, each on the output of the previous stage or of the stage its `inputs` names. See docs/pipelines.md.",
+        "type": "object",
+        "additionalProperties": false,
+        "required": ["pipeline"],
+        "properties": {
+            "version": {"const": VERSION},
+            "pipeline": {"type": "array", "minItems": 1, "items": {"oneOf": stages}}
+        }
+    })
+}
