@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# The README's evaluation tables for the learned detector (issue 4), on the synthetic test split
+# (data/test: `sfcnet data synth --count 200 --seed 3 --out data/test`), with the embedded model.
+# Writes markdown to OUT (default target/tables/) and prints it. Needs the CGAL VCM harness:
+#   cmake -S benches/cgal_vcm -B target/cgal_vcm && cmake --build target/cgal_vcm
+# Usage: benches/learned_tables.sh [TEST_DIR] [OUT]
+set -euo pipefail
+test=${1:-data/test}
+out=${2:-target/tables}
+mkdir -p "$out"
+bin=target/release/sfcnet
+vcm=target/cgal_vcm/sfcnet_vcm
+
+# Table 2 (noise 0.01, d_max 0.03): learned, classic, CGAL VCM and the two reference rows.
+$bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --json "$out/main.json" > "$out/main.md"
+
+# Robustness: noise at d_max 0.03, and d_max at noise 0.01 (the same model throughout).
+: > "$out/robustness.md"
+for n in 0 0.01 0.02 0.03; do
+  echo "noise $n, d_max 0.03" >> "$out/robustness.md"
+  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --noise "$n" | grep -E '^\| (learned|classic|CGAL)' >> "$out/robustness.md"
+done
+for d in 0.02 0.05; do
+  echo "noise 0.01, d_max $d" >> "$out/robustness.md"
+  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --dmax "$d" | grep -E '^\| (learned|classic|CGAL)' >> "$out/robustness.md"
+done
+
+# Density: the same 20 test parts at 10k and at 1M points.
+$bin eval -q --data "$test" --max-models 20 --points 10000 --method learned --json "$out/d10k.json" > "$out/density_10k.md"
+$bin eval -q --data "$test" --max-models 20 --points 1000000 --method learned --json "$out/d1m.json" > "$out/density_1m.md"
+python3 - "$out" <<'PY'
+import json, sys
+o = sys.argv[1]
+a = json.load(open(f"{o}/d10k.json"))["rows"][0]["shapes"]
+b = json.load(open(f"{o}/d1m.json"))["rows"][0]["shapes"]
+gaps = [y["labels"]["f1"] - x["labels"]["f1"] for x, y in zip(a, b)]
+m10 = sum(x["labels"]["f1"] for x in a) / len(a)
+m1m = sum(y["labels"]["f1"] for y in b) / len(b)
+with open(f"{o}/density.md", "w") as f:
+    f.write(f"mean F1 10k {m10:.4f}, 1M {m1m:.4f}, gap {m1m - m10:+.4f}; per part |gap| median "
+            f"{sorted(abs(g) for g in gaps)[len(gaps)//2]:.4f}, max {max(abs(g) for g in gaps):.4f}, "
+            f"{sum(abs(g) <= 0.03 for g in gaps)}/{len(gaps)} parts within 0.03\n")
+PY
+cat "$out"/main.md "$out"/robustness.md "$out"/density.md
