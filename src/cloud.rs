@@ -30,6 +30,14 @@ pub enum CloudError {
     /// The organisation does not match the points.
     #[error("invalid organisation: {0}")]
     Grid(String),
+    /// A point index beyond the cloud.
+    #[error("point index {index} is out of range for a cloud of {len} points")]
+    Index {
+        /// The index.
+        index: usize,
+        /// The cloud's size.
+        len: usize,
+    },
 }
 
 /// The scalar type of an attribute, as PLY and PCD know them.
@@ -248,6 +256,28 @@ impl PointCloud {
     /// When a coordinate is not finite; see [`PointCloud::try_new`].
     pub fn new(positions: Vec<[f32; 3]>) -> Self {
         Self::try_new(positions).expect("finite positions")
+    }
+
+    /// The points `indices` (in that order) with their normals and attributes; the
+    /// organisation grid is dropped.
+    ///
+    /// # Errors
+    /// An index out of range.
+    pub fn select(&self, indices: &[usize]) -> Result<PointCloud, CloudError> {
+        if let Some(&bad) = indices.iter().find(|&&i| i >= self.len()) {
+            return Err(CloudError::Index { index: bad, len: self.len() });
+        }
+        let mut out = PointCloud::try_new(indices.iter().map(|&i| self.positions()[i]).collect())?;
+        if let Some(n) = self.normals() {
+            out.set_normals(Some(indices.iter().map(|&i| n[i]).collect()))?;
+        }
+        for a in self.attributes() {
+            let data: Vec<u8> = indices.iter().flat_map(|&i| a.bytes(i).iter().copied()).collect();
+            if let Some(attr) = Attribute::from_le_bytes(a.name(), a.scalar(), data) {
+                out.add_attribute(attr)?;
+            }
+        }
+        Ok(out)
     }
 
     /// Builds a cloud from positions, rejecting NaN and infinite coordinates.

@@ -17,7 +17,9 @@
 //! ```
 //!
 //! `RichEnum` values are choice indices (a choice's name is accepted too); `RichBool` is
-//! `true`/`false`. A parameter a script leaves out takes its default (MeshLab itself would refuse
+//! `true`/`false`; `RichPosition` is `x= y= z=`; `RichAbsPerc` is an absolute value (we also
+//! write and read `value="1.5%"`, a percentage of the bounding-box diagonal, since the cloud is
+//! not known when a script is written). A parameter a script leaves out takes its default (MeshLab itself would refuse
 //! such a script; we are lenient on reading and complete on writing).
 
 use thiserror::Error;
@@ -104,7 +106,15 @@ pub fn parse(text: &str, origin: &str) -> Result<Vec<Step>, MlxError> {
                     format!("parameter `{pname}` is a {}, the script says type=\"{ty}\"", spec.kind.meshlab()),
                 ));
             }
-            let value = p.attribute("value").ok_or_else(|| at(p, format!("parameter `{pname}` has no value")))?;
+            // MeshLab writes a RichPosition as x= y= z= attributes.
+            let xyz = match (p.attribute("x"), p.attribute("y"), p.attribute("z")) {
+                (Some(x), Some(y), Some(z)) => Some(format!("{x},{y},{z}")),
+                _ => None,
+            };
+            let value = match &xyz {
+                Some(v) => v.as_str(),
+                None => p.attribute("value").ok_or_else(|| at(p, format!("parameter `{pname}` has no value")))?,
+            };
             let text = match &spec.kind {
                 ParamType::Enum(choices) => match value.parse::<usize>() {
                     Ok(i) if i < choices.len() => choices[i].to_string(),
@@ -152,6 +162,18 @@ pub fn write(steps: &[Step]) -> String {
     for s in steps {
         out.push_str(&format!(" <filter name=\"{}\">\n", escape(s.op.human)));
         for (spec, (_, v)) in s.op.params.iter().zip(&s.values) {
+            if let Value::Position(q) = v {
+                out.push_str(&format!(
+                    "  <Param type=\"RichPosition\" x=\"{}\" y=\"{}\" z=\"{}\" name=\"{}\" description=\"{}\" tooltip=\"{}\"/>\n",
+                    q[0],
+                    q[1],
+                    q[2],
+                    spec.name,
+                    escape(spec.human),
+                    escape(spec.help)
+                ));
+                continue;
+            }
             let (value, extra) = match (&spec.kind, v) {
                 (ParamType::Enum(choices), Value::Enum(c)) => {
                     let i = choices.iter().position(|x| x == c).unwrap_or(0);

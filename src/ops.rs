@@ -73,6 +73,14 @@ pub enum ParamType {
     },
     /// `RichEnum` with these choices.
     Enum(&'static [&'static str]),
+    /// `RichAbsPerc`: a length, absolute in input units (`0.02`) or a percentage of the
+    /// bounding-box diagonal (`1.5%`, MeshLab's convention), at most `max_percent` %.
+    AbsPerc {
+        /// Largest percentage (and, through the diagonal, largest absolute value).
+        max_percent: f64,
+    },
+    /// `RichPosition`: a 3D point in input coordinates (`x,y,z`, or `[x, y, z]` in YAML).
+    Position,
     /// A file path: `RichOpenFile` for a file read, `RichSaveFile` for one written.
     Path {
         /// Whether the file is written.
@@ -88,6 +96,8 @@ impl ParamType {
             ParamType::Int { .. } => "RichInt",
             ParamType::Float { .. } => "RichFloat",
             ParamType::Enum(_) => "RichEnum",
+            ParamType::AbsPerc { .. } => "RichAbsPerc",
+            ParamType::Position => "RichPosition",
             ParamType::Path { save: false } => "RichOpenFile",
             ParamType::Path { save: true } => "RichSaveFile",
         }
@@ -107,6 +117,26 @@ pub enum Value {
     Enum(String),
     /// A file path.
     Path(String),
+    /// A length: `percent` of the bounding-box diagonal, or absolute.
+    Length {
+        /// The number.
+        value: f64,
+        /// Whether it is a percentage of the diagonal.
+        percent: bool,
+    },
+    /// A 3D position.
+    Position([f64; 3]),
+}
+
+impl Value {
+    /// A length in input units for a cloud whose bounding-box diagonal is `diagonal`.
+    pub fn length(&self, diagonal: f64) -> f64 {
+        match self {
+            Value::Length { value, percent: true } => value / 100.0 * diagonal,
+            Value::Length { value, percent: false } | Value::Float(value) => *value,
+            _ => 0.0,
+        }
+    }
 }
 
 impl std::fmt::Display for Value {
@@ -116,6 +146,9 @@ impl std::fmt::Display for Value {
             Value::Int(i) => write!(f, "{i}"),
             Value::Float(x) => write!(f, "{x}"),
             Value::Enum(s) | Value::Path(s) => write!(f, "{s}"),
+            Value::Length { value, percent: true } => write!(f, "{value}%"),
+            Value::Length { value, percent: false } => write!(f, "{value}"),
+            Value::Position(p) => write!(f, "{},{},{}", p[0], p[1], p[2]),
         }
     }
 }
@@ -158,6 +191,29 @@ impl ParamSpec {
                     return Err(bad(format!("{v} is outside [{min}, {max}]")));
                 }
                 Ok(Value::Float(v))
+            }
+            ParamType::AbsPerc { max_percent } => {
+                let (num, percent) = match text.strip_suffix('%') {
+                    Some(n) => (n.trim(), true),
+                    None => (text, false),
+                };
+                let v: f64 = num
+                    .parse()
+                    .map_err(|_| bad(format!("`{text}` is not a length (a number, or a percentage like 1.5%)")))?;
+                if !v.is_finite() || v <= 0.0 || (percent && v > *max_percent) {
+                    return Err(bad(format!("{text} is outside (0, {max_percent}%] (or a positive absolute length)")));
+                }
+                Ok(Value::Length { value: v, percent })
+            }
+            ParamType::Position => {
+                let t = text.trim().trim_start_matches('[').trim_end_matches(']');
+                let parts: Vec<&str> = t.split(',').map(str::trim).collect();
+                let nums: Vec<f64> =
+                    parts.iter().filter_map(|p| p.parse::<f64>().ok()).filter(|v| v.is_finite()).collect();
+                if parts.len() != 3 || nums.len() != 3 {
+                    return Err(bad(format!("`{text}` is not a position (three finite numbers x,y,z)")));
+                }
+                Ok(Value::Position([nums[0], nums[1], nums[2]]))
             }
             ParamType::Path { .. } => {
                 if text.is_empty() {
@@ -271,6 +327,28 @@ pub fn registry() -> Vec<OpSpec> {
             params: vec![],
         },
         OpSpec {
+            name: "crop",
+            human: "Selection: Crop to Box",
+            python: "apply_crop_to_box",
+            description: "Keeps the points inside the axis-aligned box from `min` to `max` (input coordinates), with their attributes.",
+            params: vec![
+                ParamSpec {
+                    name: "min",
+                    human: "Box minimum corner",
+                    kind: ParamType::Position,
+                    default: Value::Position([-1e30; 3]),
+                    help: "Lowest x, y, z kept.",
+                },
+                ParamSpec {
+                    name: "max",
+                    human: "Box maximum corner",
+                    kind: ParamType::Position,
+                    default: Value::Position([1e30; 3]),
+                    help: "Highest x, y, z kept.",
+                },
+            ],
+        },
+        OpSpec {
             name: "subsample",
             human: "Sampling: Point Cloud Subsampling",
             python: "generate_point_cloud_subsampling",
@@ -292,10 +370,10 @@ pub fn registry() -> Vec<OpSpec> {
                 },
                 ParamSpec {
                     name: "voxel",
-                    human: "Voxel size (fraction of the longest side)",
-                    kind: ParamType::Float { min: 1e-6, max: 1.0 },
-                    default: Value::Float(0.01),
-                    help: "Voxel side as a fraction of the bounding box's longest side.",
+                    human: "Voxel size",
+                    kind: ParamType::AbsPerc { max_percent: 100.0 },
+                    default: Value::Length { value: 1.0, percent: true },
+                    help: "Voxel side: absolute (input units) or a percentage of the bounding-box diagonal.",
                 },
                 seed_param("Seed of the first farthest-point sample."),
             ],
@@ -420,10 +498,10 @@ pub fn registry() -> Vec<OpSpec> {
                 let mut p = detection_params();
                 p.push(ParamSpec {
                     name: "spacing",
-                    human: "Spacing (fraction of the longest side)",
-                    kind: ParamType::Float { min: 1e-5, max: 1.0 },
-                    default: Value::Float(0.005),
-                    help: "Distance between consecutive samples, as a fraction of the bounding box's longest side.",
+                    human: "Spacing",
+                    kind: ParamType::AbsPerc { max_percent: 100.0 },
+                    default: Value::Length { value: 0.3, percent: true },
+                    help: "Distance between consecutive samples: absolute (input units) or a percentage of the bounding-box diagonal.",
                 });
                 p.push(seed_param("Seed of the RANSAC sampling."));
                 p
@@ -526,14 +604,29 @@ fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::D
     if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
 }
 
-/// One centroid per occupied voxel of side `voxel · longest side`, in first-seen voxel order.
-fn voxel_centroids(points: &[[f32; 3]], fraction: f64) -> Vec<[f32; 3]> {
-    let Ok(norm) = Normalization::fit(points) else { return Vec::new() };
-    let side = fraction * 2.0; // the normalised frame spans 2 along the longest side
+/// The bounding-box diagonal of `points` (0 for an empty cloud).
+fn diagonal(points: &[[f32; 3]]) -> f64 {
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for p in points {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a] as f64);
+            hi[a] = hi[a].max(p[a] as f64);
+        }
+    }
+    if points.is_empty() { 0.0 } else { (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt() }
+}
+
+/// One centroid per occupied voxel of side `side` (input units, voxels aligned with the
+/// bounding box's minimum corner), in first-seen voxel order.
+fn voxel_centroids(points: &[[f32; 3]], side: f64) -> Vec<[f32; 3]> {
+    if points.is_empty() || side <= 0.0 {
+        return Vec::new();
+    }
+    let lo = (0..3).map(|a| points.iter().map(|p| p[a] as f64).fold(f64::INFINITY, f64::min)).collect::<Vec<f64>>();
     let mut cells: std::collections::HashMap<[i64; 3], ([f64; 3], usize, usize)> = std::collections::HashMap::new();
     for (i, &p) in points.iter().enumerate() {
-        let q = norm.apply(p);
-        let key = q.map(|c| ((c as f64 + 1.0) / side).floor() as i64);
+        let key = [0, 1, 2].map(|a| ((p[a] as f64 - lo[a]) / side).floor() as i64);
         let e = cells.entry(key).or_insert(([0.0; 3], 0, i));
         for (acc, c) in e.0.iter_mut().zip(p) {
             *acc += c as f64;
@@ -572,6 +665,18 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
                 .map_err(|e| fail(format!("{script}: {e}")))?;
             Ok(out)
         }
+        "crop" => {
+            let (Value::Position(lo), Value::Position(hi)) = (get(values, "min"), get(values, "max")) else {
+                return Err(fail("min and max must be positions".into()));
+            };
+            let keep: Vec<usize> = (0..cloud.len())
+                .filter(|&i| (0..3).all(|a| (lo[a]..=hi[a]).contains(&(cloud.positions()[i][a] as f64))))
+                .collect();
+            if keep.is_empty() {
+                return Err(fail("no point lies inside the box".into()));
+            }
+            cloud.select(&keep).map_err(|e| fail(e.to_string()))
+        }
         "render" => {
             let n = cloud.len();
             let sharp: Vec<bool> = match cloud.attribute("sharp") {
@@ -600,7 +705,9 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
         }
         "subsample" => {
             let pts = match get(values, "method") {
-                Value::Enum(m) if m == "voxel" => voxel_centroids(cloud.positions(), float(values, "voxel")),
+                Value::Enum(m) if m == "voxel" => {
+                    voxel_centroids(cloud.positions(), get(values, "voxel").length(diagonal(cloud.positions())))
+                }
                 _ => {
                     let keep = farthest_point_sampling(
                         cloud.positions(),
@@ -644,7 +751,8 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
         }
         "resample_creases" => {
             let (norm, prims, id) = primitives_of(cloud, values).map_err(fail)?;
-            let spacing = float(values, "spacing") * 2.0 * norm.scale;
+            let _ = norm;
+            let spacing = get(values, "spacing").length(diagonal(cloud.positions()));
             let mut pts: Vec<[f32; 3]> =
                 (0..cloud.len()).filter(|&i| id[i] < 0).map(|i| cloud.positions()[i]).collect();
             for p in &prims {

@@ -71,6 +71,7 @@ enum Scalar {
     Int(i64),
     Float(f64),
     Text(String),
+    List(Vec<f64>),
 }
 
 impl Scalar {
@@ -80,6 +81,7 @@ impl Scalar {
             Scalar::Int(i) => i.to_string(),
             Scalar::Float(x) => x.to_string(),
             Scalar::Text(s) => s.clone(),
+            Scalar::List(v) => v.iter().map(|x| x.to_string()).collect::<Vec<_>>().join(","),
         }
     }
 }
@@ -435,6 +437,11 @@ pub fn json_schema() -> serde_json::Value {
             ParamType::Float { min, max } => json!({"type": "number", "minimum": min, "maximum": max}),
             ParamType::Enum(c) => json!({"enum": c}),
             ParamType::Path { .. } => json!({"type": "string", "minLength": 1}),
+            ParamType::AbsPerc { max_percent } => json!({"oneOf": [
+                {"type": "number", "exclusiveMinimum": 0},
+                {"type": "string", "pattern": "^[0-9]*\\.?[0-9]+([eE][-+]?[0-9]+)?%$", "description": format!("a percentage of the bounding-box diagonal, at most {max_percent}%")}
+            ]}),
+            ParamType::Position => json!({"type": "array", "items": {"type": "number"}, "minItems": 3, "maxItems": 3}),
         };
         s["description"] = json!(p.help);
         s["default"] = match &p.default {
@@ -442,6 +449,9 @@ pub fn json_schema() -> serde_json::Value {
             Value::Int(i) => json!(i),
             Value::Float(x) => json!(x),
             Value::Enum(t) | Value::Path(t) => json!(t),
+            Value::Length { value, percent: false } => json!(value),
+            Value::Length { .. } => json!(p.default.to_string()),
+            Value::Position(v) => json!(v),
         };
         s
     };

@@ -106,10 +106,10 @@ fn extract_and_resample_through_the_registry_match_sfcnet_extract() {
     let (cloud, json) = (d.path().join("p.ply"), d.path().join("p.json"));
     let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
     assert!(sf(&["filter", "-q", "extract_primitives", EXAMPLE, "-o", cloud.to_str().unwrap()]));
-    // The registry's spacing is 0.005 of the longest bounding-box side (about 80 mm here).
+    // The registry's default spacing is 0.3 % of the bounding-box diagonal.
     let (lo, hi) = read_cloud(std::path::Path::new(EXAMPLE), None).unwrap().bounds().unwrap();
-    let longest = (0..3).map(|a| (hi[a] - lo[a]) as f64).fold(0.0, f64::max);
-    let spacing = (0.005 * longest).to_string();
+    let diagonal = (0..3).map(|a| ((hi[a] - lo[a]) as f64).powi(2)).sum::<f64>().sqrt();
+    let spacing = (0.003 * diagonal).to_string();
     assert!(sf(&["extract", "-q", EXAMPLE, "--resample", &spacing, "-o", json.to_str().unwrap()]));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let ids = read_cloud(&cloud, None).unwrap().attribute("primitive").unwrap().to_f64();
@@ -121,4 +121,71 @@ fn extract_and_resample_through_the_registry_match_sfcnet_extract() {
     let samples: usize =
         v["primitives"].as_array().unwrap().iter().map(|p| p["samples"].as_array().unwrap().len()).sum();
     assert_eq!(read_cloud(&res, None).unwrap().len(), unassigned + samples);
+}
+
+#[test]
+fn lengths_positions_and_crop_by_hand() {
+    use sfcnet::ops::Value;
+    let op = find("subsample").unwrap();
+    let spec = op.params.iter().find(|p| p.name == "voxel").unwrap();
+    assert_eq!(spec.parse("subsample", "2.5%").unwrap(), Value::Length { value: 2.5, percent: true });
+    assert_eq!(spec.parse("subsample", "0.2").unwrap(), Value::Length { value: 0.2, percent: false });
+    assert_eq!(Value::Length { value: 2.5, percent: true }.length(4.0), 0.1);
+    for bad in ["0%", "-1", "101%", "abc", "%"] {
+        assert!(spec.parse("subsample", bad).is_err(), "{bad}");
+    }
+    let crop = find("Selection: Crop to Box").unwrap();
+    let spec = &crop.params[0];
+    assert_eq!(spec.parse("crop", "[1, -2.5, 3]").unwrap(), Value::Position([1.0, -2.5, 3.0]));
+    for bad in ["1,2", "1,2,3,4", "1,x,3", "1,inf,3"] {
+        assert!(spec.parse("crop", bad).is_err(), "{bad}");
+    }
+    // Crop keeps exactly the points inside the box, with their attributes.
+    let pts: Vec<[f32; 3]> = (0..10).map(|i| [i as f32, 0.0, 0.0]).collect();
+    let mut cloud = PointCloud::try_new(pts).unwrap();
+    cloud
+        .add_attribute(sfcnet::Attribute::from_f32("w", &(0..10).map(|i| i as f32 * 10.0).collect::<Vec<_>>()))
+        .unwrap();
+    let values = resolve(&crop, &[("min".into(), "2,-1,-1".into()), ("max".into(), "4.5,1,1".into())]).unwrap();
+    let out = run(&crop, &values, &cloud).unwrap();
+    assert_eq!(out.positions(), &[[2.0, 0.0, 0.0], [3.0, 0.0, 0.0], [4.0, 0.0, 0.0]]);
+    assert_eq!(out.attribute("w").unwrap().to_f64(), vec![20.0, 30.0, 40.0]);
+    let values = resolve(&crop, &[("min".into(), "20,0,0".into())]).unwrap();
+    assert!(run(&crop, &values, &cloud).unwrap_err().to_string().contains("no point"));
+}
+
+#[test]
+fn crop_through_the_three_entry_points() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b, c, m) = (d.path().join("a.ply"), d.path().join("b.ply"), d.path().join("c.ply"), d.path().join("s.mlx"));
+    let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
+    let p = |x: &std::path::Path| x.to_str().unwrap().to_string();
+    assert!(sf(&[
+        "filter",
+        "-q",
+        "crop",
+        EXAMPLE,
+        "--param",
+        "min=0,0,0",
+        "--param",
+        "max=40,25,100",
+        "-o",
+        &p(&a),
+        "--save-mlx",
+        &p(&m)
+    ]));
+    assert!(sf(&["mlx", "-q", &p(&m), EXAMPLE, "-o", &p(&b)]));
+    let yaml = d.path().join("p.yaml");
+    std::fs::write(
+        &yaml,
+        format!(
+            "pipeline:\n  - type: readers.ply\n    options: {{filename: '{EXAMPLE}'}}\n  - type: filters.crop\n    options: {{min: [0, 0, 0], max: [40, 25, 100]}}\n  - type: writers.ply\n    options: {{filename: '{}'}}\n",
+            p(&c)
+        ),
+    )
+    .unwrap();
+    assert!(sf(&["pipeline", "run", "-q", &p(&yaml)]));
+    let ra = read_cloud(&a, None).unwrap();
+    assert!(ra.len() > 100 && ra.len() < 5000);
+    assert!(ra == read_cloud(&b, None).unwrap() && ra == read_cloud(&c, None).unwrap(), "entry points differ");
 }

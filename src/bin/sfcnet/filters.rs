@@ -70,6 +70,10 @@ pub fn list() -> Result<(), String> {
                 sfcnet::ops::ParamType::Int { min, max } => format!(" in [{min}, {max}]"),
                 sfcnet::ops::ParamType::Float { min, max } => format!(" in [{min}, {max}]"),
                 sfcnet::ops::ParamType::Enum(c) => format!(" one of {}", c.join("|")),
+                sfcnet::ops::ParamType::AbsPerc { max_percent } => {
+                    format!(" (absolute, or up to {max_percent}% of the bounding-box diagonal)")
+                }
+                sfcnet::ops::ParamType::Position => " (x,y,z)".into(),
                 sfcnet::ops::ParamType::Bool | sfcnet::ops::ParamType::Path { .. } => String::new(),
             };
             println!(
