@@ -54,7 +54,7 @@ def main():
     sfcnet, models = sys.argv[1], sys.argv[2]
     count = int(sys.argv[3]) if len(sys.argv) > 3 else 10
     objs = sorted(glob.glob(os.path.join(models, "*.obj")))[:count]
-    rows = {"raw": [], "classic": [], "oracle": [], "joined": []}
+    rows = {"raw": [], "classic": [], "learned": [], "oracle": [], "joined": []}
     with tempfile.TemporaryDirectory() as d:
         for i, obj in enumerate(objs):
             feats = obj[:-4] + "_features.yml"
