@@ -15,7 +15,8 @@ fn main() {
     let n: usize = args.first().map_or(5000, |a| a.parse().expect("N must be a number"));
     let points = sample_union(&example_part(), n, 0.15, 2026);
     let cloud = PointCloud::try_new(points).expect("finite samples");
-    let path = args.get(1).map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/part.ply"), |p| p.into());
+    let path =
+        args.get(1).map_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/data/part.ply"), |p| p.into());
     write_cloud(&path, &cloud, None, WriteOptions::default()).expect("write example");
     println!("wrote {} points to {}", cloud.len(), path.display());
 }
