@@ -604,8 +604,9 @@ fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::D
     if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
 }
 
-/// The bounding-box diagonal of `points` (0 for an empty cloud).
-fn diagonal(points: &[[f32; 3]]) -> f64 {
+/// The bounding-box diagonal of `points` (0 for an empty cloud): the reference of percentage
+/// lengths ([`ParamType::AbsPerc`]).
+pub fn diagonal(points: &[[f32; 3]]) -> f64 {
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     for p in points {

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+
+use crate::declared;
 use sfcnet::handoff::{PoissonParams, SharpPoints, handoff_cloud, screened_poisson_mlx};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 
@@ -14,20 +16,21 @@ pub struct ConsolidateArgs {
     /// Output cloud with oriented normals and a `sharp` flag (.ply recommended).
     #[arg(short, long)]
     output: PathBuf,
-    /// Points in the output (farthest-point subsampling; default: as many as the input).
-    #[arg(long)]
-    points: Option<usize>,
-    /// Keep the original sharp points and add their consolidated positions (default: replace).
-    #[arg(long)]
+    // Help, defaults and ranges from the registry (`consolidate`, `estimate_normals`).
+    #[arg(long, help = declared::help("consolidate", "points"), default_value = declared::default("consolidate", "points"),
+          value_parser = declared::parser::<usize>("consolidate", "points"))]
+    points: usize,
+    #[arg(long, help = declared::help("consolidate", "join"))]
     join: bool,
-    /// Neighbours for normal estimation and orientation.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, help = declared::help("estimate_normals", "k"), default_value = declared::default("estimate_normals", "k"),
+          value_parser = declared::parser::<usize>("estimate_normals", "k"))]
     normal_k: usize,
     /// Also write a MeshLab script that runs Screened Poisson reconstruction on OUTPUT.
     #[arg(long)]
     mlx: Option<PathBuf>,
-    /// Poisson reconstruction depth written into the script.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, help = declared::help("reconstruction_handoff", "depth"),
+          default_value = declared::default("reconstruction_handoff", "depth"),
+          value_parser = declared::parser::<u32>("reconstruction_handoff", "depth"))]
     depth: u32,
     #[command(flatten)]
     detection: crate::DetectionArgs,
@@ -40,7 +43,7 @@ pub fn run(a: ConsolidateArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
     let mode = if a.join { SharpPoints::Join } else { SharpPoints::Replace };
-    let out = handoff_cloud(&cloud, &f, mode, a.points, a.normal_k, a.seed)
+    let out = handoff_cloud(&cloud, &f, mode, (a.points > 0).then_some(a.points), a.normal_k, a.seed)
         .map_err(|e| format!("{}: {e}", a.input.display()))?;
     write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
     if let Some(mlx) = &a.mlx {

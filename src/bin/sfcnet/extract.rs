@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+
+use crate::declared;
 use sfcnet::extract::{ExtractParams, extract, to_obj};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 use sfcnet::{Normalization, PointCloud};
@@ -18,9 +20,10 @@ pub struct ExtractArgs {
     /// Also write the primitives as OBJ polylines.
     #[arg(long)]
     obj: Option<PathBuf>,
-    /// Resample each primitive at this spacing (input units); the samples go into the JSON.
-    #[arg(long)]
-    resample: Option<f64>,
+    // Help and range from the registry's `resample_creases` spacing (absolute or N%).
+    #[arg(long, help = declared::help("resample_creases", "spacing"),
+          value_parser = declared::length_parser("resample_creases", "spacing"))]
+    resample: Option<sfcnet::ops::Value>,
     /// With --resample: write the cloud with each primitive's points replaced by its samples.
     #[arg(long, requires = "resample")]
     resampled: Option<PathBuf>,
@@ -35,8 +38,9 @@ pub struct ExtractArgs {
     /// Fewest points of a primitive.
     #[arg(long, default_value_t = 8)]
     min_inliers: usize,
-    /// Seed of the RANSAC sampling.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, help = declared::help("extract_primitives", "seed"),
+          default_value = declared::default("extract_primitives", "seed"),
+          value_parser = declared::parser::<u64>("extract_primitives", "seed"))]
     seed: u64,
 }
 
@@ -51,6 +55,7 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let norm = Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
     let (pts, idx) = sharp_points(&cloud, &a)?;
+    let resample = a.resample.as_ref().map(|v| v.length(sfcnet::ops::diagonal(cloud.positions())));
     let local = norm.apply_all(&pts);
     let to_local = |x: Option<f32>| x.map(|v| (v as f64 / norm.scale) as f32);
     let params = ExtractParams {
@@ -77,7 +82,7 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
             let mut v = serde_json::to_value(p).unwrap_or_default();
             v["inliers"] = serde_json::json!(e.inliers.iter().map(|&j| idx[j]).collect::<Vec<_>>());
             v["rms"] = serde_json::json!(e.rms * norm.scale);
-            if let Some(s) = a.resample {
+            if let Some(s) = resample {
                 v["samples"] = serde_json::json!(p.sample(s));
             }
             v
@@ -97,7 +102,7 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     if let Some(obj) = &a.obj {
         std::fs::write(obj, to_obj(&prims)).map_err(|e| format!("{}: {e}", obj.display()))?;
     }
-    if let (Some(path), Some(s)) = (&a.resampled, a.resample) {
+    if let (Some(path), Some(s)) = (&a.resampled, resample) {
         let mut out: Vec<[f32; 3]> =
             (0..cloud.len()).filter(|&i| assignment[i].is_none()).map(|i| cloud.positions()[i]).collect();
         for p in &prims {

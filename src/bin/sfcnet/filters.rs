@@ -84,6 +84,14 @@ pub fn list() -> Result<(), String> {
                 p.default,
                 p.help
             );
+            let also: Vec<String> = crate::declared::DECLARED
+                .iter()
+                .filter(|(_, _, o, q)| *o == op.name && *q == p.name)
+                .map(|(sub, id, _, _)| format!("sfcnet {sub} --{}", id.replace('_', "-")))
+                .collect();
+            if !also.is_empty() {
+                println!("        also: {}", also.join(", "));
+            }
         }
         println!();
     }

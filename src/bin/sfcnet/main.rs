@@ -4,6 +4,7 @@ mod alloc;
 mod bench;
 mod consolidate;
 mod data;
+mod declared;
 mod eval;
 mod extract;
 mod filters;
@@ -75,12 +76,12 @@ pub(crate) struct DetectionArgs {
     /// Detection method (when INPUT has no `sharp` property).
     #[arg(long, value_enum, default_value = "learned")]
     method: Method,
-    /// Neighbours per point for the classic detector.
-    #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
+    // Help, default and range of `k` and `threshold`: the registry's `sharp_features`.
+    #[arg(long, help = declared::help("sharp_features", "k"), default_value = declared::default("sharp_features", "k"),
+          value_parser = declared::parser::<usize>("sharp_features", "k"))]
     k: usize,
-    /// Fixed threshold: on the classic score (adaptive when absent), or on the learned
-    /// probability (the model's own when absent).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, help = declared::help("sharp_features", "threshold"),
+          value_parser = declared::parser::<f32>("sharp_features", "threshold"))]
     threshold: Option<f32>,
     #[command(flatten)]
     model: ModelArgs,
@@ -89,7 +90,13 @@ pub(crate) struct DetectionArgs {
 impl DetectionArgs {
     /// See [`features_of`].
     pub(crate) fn features(&self, cloud: &sfcnet::PointCloud) -> Result<sfcnet::detect::Features, String> {
-        features_of(cloud, || self.method.detector(self.k, self.threshold, &self.model))
+        features_of(cloud, || self.detector())
+    }
+
+    /// The detector these options name; a negative threshold means the method's own, as in
+    /// the registry.
+    pub(crate) fn detector(&self) -> Result<Box<dyn Detector>, String> {
+        self.method.detector(self.k, self.threshold.filter(|t| *t >= 0.0), &self.model)
     }
 }
 
@@ -287,7 +294,7 @@ fn run(cli: Cli) -> Result<(), String> {
     match cli.command {
         Command::Detect { input, output, detection, consolidated, input_format, output_format, ascii } => {
             let cloud = read_cloud(&input, input_format.map(Into::into)).map_err(|e| e.to_string())?;
-            let detector = detection.method.detector(detection.k, detection.threshold, &detection.model)?;
+            let detector = detection.detector()?;
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);
             let features =
                 detect_cloud(cloud.positions(), detector.as_ref()).map_err(|e| format!("{}: {e}", input.display()))?;
@@ -367,5 +374,47 @@ fn main() -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::CommandFactory;
+
+    use super::*;
+
+    /// Every option listed in `declared::DECLARED` shows the registry's help and default,
+    /// checked on the clap command as users see it (not on the attribute text).
+    #[test]
+    fn subcommand_options_carry_the_registry_declarations() {
+        let cli = Cli::command();
+        for &(sub, id, op, param) in declared::DECLARED {
+            let spec = declared::spec(op, param);
+            let cmd = cli.find_subcommand(sub).unwrap_or_else(|| panic!("no subcommand {sub}"));
+            let arg = cmd.get_arguments().find(|a| a.get_id() == id).unwrap_or_else(|| panic!("{sub} has no --{id}"));
+            assert_eq!(arg.get_help().map(|h| h.to_string()).as_deref(), Some(spec.help), "{sub} --{id}");
+            let defaults: Vec<String> = arg.get_default_values().iter().map(|d| d.to_string_lossy().into()).collect();
+            if !defaults.is_empty() {
+                assert_eq!(defaults, vec![spec.default.to_string()], "{sub} --{id} default");
+            }
+        }
+    }
+
+    /// The registry's ranges reject what `sfcnet filter` rejects, with its message.
+    #[test]
+    fn subcommand_options_are_range_checked_by_the_registry() {
+        let parse = |args: &[&str]| Cli::try_parse_from(args).map(|_| ()).map_err(|e| e.to_string());
+        let e = parse(&["sfcnet", "render", "a.ply", "-o", "b.png", "--width", "0"]).unwrap_err();
+        assert!(e.contains("outside [1, 16384]"), "{e}");
+        let e = parse(&["sfcnet", "detect", "a.ply", "-o", "b.ply", "--k", "2"]).unwrap_err();
+        assert!(e.contains("outside [3, 1024]"), "{e}");
+        let e = parse(&["sfcnet", "render", "a.ply", "-o", "b.png", "--view", "upside"]).unwrap_err();
+        assert!(e.contains("not one of iso, top, front, side"), "{e}");
+        let e = parse(&["sfcnet", "extract", "a.ply", "-o", "b.json", "--resample", "150%"]).unwrap_err();
+        assert!(e.contains("outside (0, 100%]"), "{e}");
+        assert!(parse(&["sfcnet", "extract", "a.ply", "-o", "b.json", "--resample", "0.5%"]).is_ok());
+        assert!(parse(&["sfcnet", "detect", "a.ply", "-o", "b.ply", "--threshold", "-1"]).is_ok());
+        let e = parse(&["sfcnet", "consolidate", "a.ply", "-o", "b.ply", "--depth", "40"]).unwrap_err();
+        assert!(e.contains("outside [1, 16]"), "{e}");
     }
 }

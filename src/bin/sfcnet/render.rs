@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+
+use crate::declared;
 use sfcnet::io::read_cloud;
 use sfcnet::render::{View, render, write_png};
 
@@ -13,17 +15,17 @@ pub struct RenderArgs {
     /// Output PNG.
     #[arg(short, long)]
     output: PathBuf,
-    /// View: iso, top, front or side.
-    #[arg(long, default_value = "iso")]
+    // Help, defaults and ranges from the registry's `render`.
+    #[arg(long, help = declared::help("render", "view"), default_value = declared::default("render", "view"),
+          value_parser = declared::parser::<String>("render", "view"))]
     view: String,
-    /// Also draw the primitives that `sfcnet extract` finds (blue).
-    #[arg(long)]
+    #[arg(long, help = declared::help("render", "primitives"))]
     primitives: bool,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, help = declared::help("render", "width"), default_value = declared::default("render", "width"),
+          value_parser = declared::parser::<usize>("render", "width"))]
     width: usize,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 768)]
+    #[arg(long, help = declared::help("render", "height"), default_value = declared::default("render", "height"),
+          value_parser = declared::parser::<usize>("render", "height"))]
     height: usize,
     #[command(flatten)]
     detection: crate::DetectionArgs,
@@ -32,9 +34,6 @@ pub struct RenderArgs {
 pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
     let view =
         View::from_name(&a.view).ok_or_else(|| format!("unknown view `{}` (known: iso, top, front, side)", a.view))?;
-    if a.width == 0 || a.height == 0 || a.width > 16384 || a.height > 16384 {
-        return Err("width and height must be between 1 and 16384".into());
-    }
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
     let prims = if a.primitives {
