@@ -46,7 +46,9 @@ def chamfer(mesh, truth, n=50_000, seed=0):
 
 def poisson(ply):
     pc = o3d.io.read_point_cloud(ply)
-    mesh, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pc, depth=8)
+    # One thread: Open3D's multi-threaded Poisson segfaults now and then (isl-org/Open3D#6828;
+    # seen here once in CI, the process died with no output); one thread is deterministic too.
+    mesh, _ = o3d.geometry.TriangleMesh.create_from_point_cloud_poisson(pc, depth=8, n_threads=1)
     return mesh
 
 

@@ -22,7 +22,8 @@ fn figure9_pipeline_runs_with_open3d() {
     let out =
         Command::new("python3").arg(script).arg(env!("CARGO_BIN_EXE_sfcnet")).arg(d.path()).arg("2").output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    // A status without a code is a signal (a crash inside Open3D): say so.
+    assert!(out.status.success(), "{:?}\n{text}\n{}", out.status, String::from_utf8_lossy(&out.stderr));
     let values: Vec<f64> = text.lines().skip(2).filter_map(|l| l.rsplit('|').nth(1)?.trim().parse().ok()).collect();
     assert_eq!(values.len(), 5, "{text}");
     // Poisson meshes of 10k-point clouds of unit-scale parts stay within a few 1e-2 of the truth.
