@@ -103,7 +103,9 @@ fn info_and_errors() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("error: /nonexistent.ply"));
     let o = sfcnet().args(["detect", EXAMPLE, "--method", "classic", "--k", "1", "-o", "/tmp/x.ply"]).output().unwrap();
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("invalid parameter k"));
+    // Range-checked by the registry's declaration of `sharp_features.k`, before any work.
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--k") && e.contains("1 is outside [3, 1024]"), "{e}");
 }
 
 const ABC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/abc");
@@ -261,7 +263,8 @@ fn render_draws_sharp_points_red() {
     let grey = px.iter().filter(|p| p[0] == p[1] && p[1] == p[2] && p[0] < 255).count();
     assert!(red > 100 && grey > 1000, "red {red}, grey {grey}");
     let bad = sfcnet().args(["render", "-q", EXAMPLE, "--view", "under", "-o"]).arg(&out).output().unwrap();
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("unknown view `under`"));
+    let e = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && e.contains("`under` is not one of iso, top, front, side"), "{e}");
 }
 
 #[test]

@@ -37,12 +37,16 @@ pub struct Schedule {
     pub phase2: (f64, f64),
 }
 
+/// Epochs of the classification-heavy phase by default.
+pub const DEFAULT_PHASE1_EPOCHS: usize = 2;
+
 impl Default for Schedule {
-    /// Paper-style: the first third of a 12-epoch run on labels (the displacement head already
-    /// learns a little), then a displacement-heavy phase that keeps some classification weight so
-    /// that the labels do not drift while the vectors are refined.
+    /// Paper-style: the first epochs mostly on labels (the displacement head already learns a
+    /// little), then a displacement-heavy phase that keeps some classification weight so that the
+    /// labels do not drift while the vectors are refined; 2 of the default 5 epochs, the shipped
+    /// model's recipe.
     fn default() -> Self {
-        Schedule { phase1_epochs: 4, phase1: (1.0, 0.1), phase2: (0.3, 1.0) }
+        Schedule { phase1_epochs: DEFAULT_PHASE1_EPOCHS, phase1: (1.0, 0.1), phase2: (0.3, 1.0) }
     }
 }
 

@@ -31,6 +31,10 @@ use crate::neighbors::NeighborIndex;
 use crate::oracle::{CurveIndex, INDEX_SPACING, Labels, add_noise, label};
 use crate::sampling::sample_mesh;
 
+/// Epochs by default: the shipped model's recipe, about 85 minutes over the 2000 training
+/// models on 2 cores (the budget for a good model is about two hours).
+pub const DEFAULT_EPOCHS: usize = 5;
+
 /// Everything a training run depends on (stored in the checkpoint and the model file).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TrainConfig {
@@ -74,7 +78,7 @@ impl TrainConfig {
     pub fn new(model: ModelConfig) -> TrainConfig {
         TrainConfig {
             model,
-            epochs: 12,
+            epochs: DEFAULT_EPOCHS,
             lr: 2e-3,
             lr_min: 2e-5,
             warmup: 200,

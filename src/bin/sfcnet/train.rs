@@ -33,10 +33,10 @@ pub struct TrainArgs {
     #[arg(long)]
     resume: bool,
     /// Epochs.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = sfcnet::learned::train::DEFAULT_EPOCHS)]
     epochs: usize,
     /// Epochs of the classification-heavy first phase.
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = sfcnet::learned::loss::DEFAULT_PHASE1_EPOCHS)]
     phase1_epochs: usize,
     /// Peak learning rate (Adam; warm-up then cosine decay).
     #[arg(long, default_value_t = 2e-3)]
