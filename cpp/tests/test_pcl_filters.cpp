@@ -28,10 +28,10 @@
 
 namespace {
 
-/// Runs `sfcnet detect` on the example and returns its ASCII PCD output path.
-std::string cliDetect() {
+/// Runs `sfcnet detect ARGS` on the example and returns its ASCII PCD output path.
+std::string cliDetect(const std::string& args) {
   const std::string out = ::testing::TempDir() + "sfcnet_cli.pcd";
-  const std::string cmd = std::string(SFCNET_CLI) + " detect -q --ascii " + SFCNET_EXAMPLE + " -o " + out;
+  const std::string cmd = std::string(SFCNET_CLI) + " detect -q --ascii " + args + " " + SFCNET_EXAMPLE + " -o " + out;
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   return out;
 }
@@ -65,8 +65,10 @@ std::vector<int> sharpColumn(const std::string& path) {
 
 }  // namespace
 
+// The filters' default is the classic detector (no model in memory, as fast as a PCL filter
+// usually is); the CLI's default is the learned one, so the classic comparison names it.
 TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
-  const std::string out = cliDetect();
+  const std::string out = cliDetect("--method classic");
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
   const std::vector<int> expected = sharpColumn(out);
@@ -92,8 +94,26 @@ TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
   EXPECT_EQ(neg.getRemovedIndices()->size(), sharp.size());
 }
 
+TEST(SharpFeatureDetection, LearnedSameLabelsAsTheCli) {
+  const std::string out = cliDetect("");  // the CLI's default: the embedded model
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
+  const std::vector<int> expected = sharpColumn(out);
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;
+  det.setMethod(SFCNET_METHOD_LEARNED);
+  det.setInputCloud(cloud);
+  pcl::Indices sharp;
+  det.filter(sharp);
+  std::vector<int> got(cloud->size(), 0);
+  for (auto i : sharp) got[i] = 1;
+  EXPECT_EQ(got, expected);
+  EXPECT_GT(sharp.size(), 100u);
+}
+
+// The learned method moves sharp points (the classic one does not), so this compares positions
+// that really changed.
 TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
-  const std::string out = cliDetect();
+  const std::string out = ::testing::TempDir() + "sfcnet_cli.pcd";
   const std::string cons = ::testing::TempDir() + "sfcnet_cons.pcd";
   const std::string cmd = std::string(SFCNET_CLI) + " detect -q --ascii " + SFCNET_EXAMPLE + " -o " + out + " --consolidated " + cons;
   ASSERT_EQ(std::system(cmd.c_str()), 0);
@@ -101,6 +121,7 @@ TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
   ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
   ASSERT_EQ(pcl::io::loadPCDFile(cons, *expected), 0);
   sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> f;
+  f.setMethod(SFCNET_METHOD_LEARNED);
   f.setInputCloud(cloud);
   pcl::PointCloud<pcl::PointXYZ> got;
   f.filter(got);
@@ -109,6 +130,9 @@ TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
     EXPECT_FLOAT_EQ(got[i].x, (*expected)[i].x);
     EXPECT_FLOAT_EQ(got[i].z, (*expected)[i].z);
   }
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < got.size(); ++i) moved += got[i].x != (*cloud)[i].x || got[i].z != (*cloud)[i].z;
+  EXPECT_GT(moved, 100u);
   // Only the sharp points when smooth ones are dropped.
   f.setKeepSmooth(false);
   pcl::PointCloud<pcl::PointXYZ> only;
@@ -223,7 +247,7 @@ TEST(Primitives, CubeEdgesAreSegments) {
 }
 
 TEST(Reconstruction, PoissonMeshOfTheExample) {
-  const std::string out = cliDetect();
+  const std::string out = cliDetect("--method classic");  // only the positions are used
   pcl::PointCloud<pcl::PointXYZ> cloud;
   ASSERT_EQ(pcl::io::loadPCDFile(out, cloud), 0);
   const auto oriented = sfcnet::handoffCloud(cloud, 3000);
