@@ -11,18 +11,26 @@ mkdir -p "$out"
 bin=target/release/sfcnet
 vcm=target/cgal_vcm/sfcnet_vcm
 
-# Table 2 (noise 0.01, d_max 0.03): learned, classic, CGAL VCM and the two reference rows.
-$bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --json "$out/main.json" > "$out/main.md"
-
-# Robustness: noise at d_max 0.03, and d_max at noise 0.01 (the same model throughout).
+# Table 2 (noise 0.01, d_max 0.03): learned, classic, CGAL VCM and the two reference rows, with
+# the primitive table (Figure 8) for the first method, learned; then robustness: noise at
+# d_max 0.03, and d_max at noise 0.01 (the same model throughout). The VCM harness is
+# single-threaded, so two evaluations run side by side.
+ev() { # NAME NOISE DMAX [more eval options]
+  local name=$1 noise=$2 dmax=$3
+  shift 3
+  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --noise "$noise" --dmax "$dmax" "$@" > "$out/r_$name.md"
+}
+export -f ev
+export bin test vcm out
+printf '%s\n' "n1 0.01 0.03 --extract --json $out/main.json" "n0 0 0.03" "n2 0.02 0.03" "n3 0.03 0.03" \
+  "d2 0.01 0.02" "d5 0.01 0.05" | xargs -P 2 -L 1 bash -c 'ev "$@"' ev
+cp "$out/r_n1.md" "$out/main.md"
 : > "$out/robustness.md"
-for n in 0 0.01 0.02 0.03; do
-  echo "noise $n, d_max 0.03" >> "$out/robustness.md"
-  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --noise "$n" | grep -E '^\| (learned|classic|CGAL)' >> "$out/robustness.md"
-done
-for d in 0.02 0.05; do
-  echo "noise 0.01, d_max $d" >> "$out/robustness.md"
-  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --dmax "$d" | grep -E '^\| (learned|classic|CGAL)' >> "$out/robustness.md"
+for r in "n0 noise 0, d_max 0.03" "n1 noise 0.01, d_max 0.03" "n2 noise 0.02, d_max 0.03" "n3 noise 0.03, d_max 0.03" \
+         "d2 noise 0.01, d_max 0.02" "d5 noise 0.01, d_max 0.05"; do
+  echo "${r#* }" >> "$out/robustness.md"
+  # The label table only (the first one; main's primitive table follows a blank line).
+  awk 'NF == 0 && n {exit} /^\| (learned|classic|CGAL|true)/ {print; n++}' "$out/r_${r%% *}.md" >> "$out/robustness.md"
 done
 
 # Density: the same 20 test parts at 10k and at 1M points.
