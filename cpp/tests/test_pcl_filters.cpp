@@ -65,49 +65,46 @@ std::vector<int> sharpColumn(const std::string& path) {
 
 }  // namespace
 
-// The filters' default is the classic detector (no model in memory, as fast as a PCL filter
-// usually is); the CLI's default is the learned one, so the classic comparison names it.
-TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
-  const std::string out = cliDetect("--method classic");
+/// Runs `sfcnet detect CLI_ARGS` and the detection filter (`learned` or its defaults) on the
+/// same cloud; expects the same labels; returns the filter's sharp count.
+static std::size_t compareWithCli(const std::string& cliArgs, bool learned) {
+  const std::string out = cliDetect(cliArgs);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-  ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
+  EXPECT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
   const std::vector<int> expected = sharpColumn(out);
-  ASSERT_EQ(expected.size(), cloud->size());
-
-  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults only, as a PCL user would
+  EXPECT_EQ(expected.size(), cloud->size());
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults, as a PCL user would
+  if (learned) det.setMethod(SFCNET_METHOD_LEARNED);
   det.setInputCloud(cloud);
   pcl::Indices sharp;
   det.filter(sharp);
   std::vector<int> got(cloud->size(), 0);
   for (auto i : sharp) got[i] = 1;
   EXPECT_EQ(got, expected);
-  EXPECT_GT(sharp.size(), 100u);
   EXPECT_EQ(det.getKSearch(), 24);
+  return sharp.size();
+}
+
+// The filters' default is the classic detector (no model in memory, as fast as a PCL filter
+// usually is); the CLI's default is the learned one, so the classic comparison names it.
+TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
+  const std::size_t nsharp = compareWithCli("--method classic", false);
+  EXPECT_GT(nsharp, 100u);
 
   // Negative mode gives the complement; removed indices are the sharp ones then.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  ASSERT_EQ(pcl::io::loadPCDFile(cliDetect("--method classic"), *cloud), 0);
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> neg(true);
   neg.setInputCloud(cloud);
   neg.setNegative(true);
   pcl::Indices smooth;
   neg.filter(smooth);
-  EXPECT_EQ(smooth.size() + sharp.size(), cloud->size());
-  EXPECT_EQ(neg.getRemovedIndices()->size(), sharp.size());
+  EXPECT_EQ(smooth.size() + nsharp, cloud->size());
+  EXPECT_EQ(neg.getRemovedIndices()->size(), nsharp);
 }
 
 TEST(SharpFeatureDetection, LearnedSameLabelsAsTheCli) {
-  const std::string out = cliDetect("");  // the CLI's default: the embedded model
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
-  ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
-  const std::vector<int> expected = sharpColumn(out);
-  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;
-  det.setMethod(SFCNET_METHOD_LEARNED);
-  det.setInputCloud(cloud);
-  pcl::Indices sharp;
-  det.filter(sharp);
-  std::vector<int> got(cloud->size(), 0);
-  for (auto i : sharp) got[i] = 1;
-  EXPECT_EQ(got, expected);
-  EXPECT_GT(sharp.size(), 100u);
+  EXPECT_GT(compareWithCli("", true), 100u);  // the CLI's default: the embedded model
 }
 
 // The learned method moves sharp points (the classic one does not), so this compares positions
