@@ -92,6 +92,8 @@ pub struct Prepared {
     pub index: CurveIndex,
     /// The dense curve sampling for Chamfer.
     pub samples: Vec<[f32; 3]>,
+    /// The label threshold `truth` was computed with.
+    pub truth_d_max: f32,
 }
 
 /// Samples, noises and labels model number `i`.
@@ -103,7 +105,7 @@ pub fn prepare(name: &Path, gt: &GroundTruth, i: usize, params: &EvalParams) -> 
     let samples = curve_samples(&gt.curves, CHAMFER_SPACING);
     let index = CurveIndex::new(gt.curves, INDEX_SPACING);
     let truth = label(&points, &index, params.d_max);
-    Ok(Prepared { name: name.to_path_buf(), points, truth, index, samples })
+    Ok(Prepared { name: name.to_path_buf(), points, truth, index, samples, truth_d_max: params.d_max })
 }
 
 /// One method's result on one shape.
@@ -121,6 +123,51 @@ pub struct ShapeResult {
     pub predicted_sharp: usize,
     /// Seconds the method took.
     pub seconds: f64,
+    /// Points and predicted-sharp points per bin of true distance (see [`DISTANCE_BINS`]).
+    pub by_distance: DistanceCounts,
+}
+
+/// Upper edges of the true-distance bins, in units of d_max (the last bin is open, and holds
+/// the points of shapes without curves): inside the band (≤ 1) a bin's predicted share is its
+/// recall, outside it is its false-positive rate, so the table says whether errors sit at the
+/// band's border (localisation) or far from any curve (confusion with other geometry).
+pub const DISTANCE_BINS: [f32; 6] = [0.5, 1.0, 1.5, 2.0, 4.0, f32::INFINITY];
+
+/// Counts per bin of [`DISTANCE_BINS`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct DistanceCounts {
+    /// Points whose true distance falls in the bin.
+    pub points: [u64; 6],
+    /// Of those, the points predicted sharp.
+    pub predicted: [u64; 6],
+}
+
+impl DistanceCounts {
+    /// Counts `sharp` against the true `distance` of each point, `d_max` being the band.
+    ///
+    /// # Example
+    /// ```
+    /// let c = sfcnet::eval::DistanceCounts::new(&[true, false, true], &[0.01, 0.02, 0.5], 0.03);
+    /// assert_eq!((c.points[0], c.points[1], c.points[5]), (1, 1, 1));
+    /// assert_eq!((c.predicted[0], c.predicted[1], c.predicted[5]), (1, 0, 1));
+    /// ```
+    pub fn new(sharp: &[bool], distance: &[f32], d_max: f32) -> Self {
+        let mut c = DistanceCounts::default();
+        for (s, d) in sharp.iter().zip(distance) {
+            let r = d / d_max;
+            let bin = DISTANCE_BINS.iter().position(|e| r <= *e).unwrap_or(DISTANCE_BINS.len() - 1);
+            c.points[bin] += 1;
+            c.predicted[bin] += u64::from(*s);
+        }
+        c
+    }
+
+    fn add(&mut self, o: &DistanceCounts) {
+        for i in 0..DISTANCE_BINS.len() {
+            self.points[i] += o.points[i];
+            self.predicted[i] += o.predicted[i];
+        }
+    }
 }
 
 /// Scores `sharp` labels with `consolidated` sharp positions against a prepared model.
@@ -133,6 +180,7 @@ pub fn score(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], seconds: f
         chamfer: chamfer(&pts, &p.samples),
         predicted_sharp: pts.len(),
         seconds,
+        by_distance: DistanceCounts::new(sharp, &p.truth.distance, p.truth_d_max),
     }
 }
 
@@ -151,6 +199,8 @@ pub struct MethodRow {
     pub shapes_without_prediction: usize,
     /// Mean seconds per cloud.
     pub seconds_per_cloud: f64,
+    /// Points and predicted-sharp points per true-distance bin, summed over shapes.
+    pub by_distance: DistanceCounts,
     /// Per-shape results.
     pub shapes: Vec<ShapeResult>,
 }
@@ -168,6 +218,10 @@ impl MethodRow {
             chamfer: avg(|s| s.chamfer),
             shapes_without_prediction: shapes.iter().filter(|s| s.predicted_sharp == 0).count(),
             seconds_per_cloud: shapes.iter().map(|s| s.seconds).sum::<f64>() / shapes.len().max(1) as f64,
+            by_distance: shapes.iter().fold(DistanceCounts::default(), |mut c, s| {
+                c.add(&s.by_distance);
+                c
+            }),
             shapes,
         }
     }
@@ -276,6 +330,37 @@ impl Report {
                 r.seconds_per_cloud,
                 r.shapes_without_prediction
             ));
+        }
+        s
+    }
+
+    /// The share of points predicted sharp per bin of true distance (in units of d_max), one
+    /// row per method: recall inside the band, false-positive rate outside.
+    pub fn distance_table(&self) -> String {
+        let mut s = String::from("| method |");
+        let mut lo = 0.0;
+        for e in DISTANCE_BINS {
+            s.push_str(&if e.is_finite() { format!(" ({lo}, {e}] |") } else { format!(" > {lo} |") });
+            lo = e;
+        }
+        s.push_str(&format!("\n|---|{}\n", "---:|".repeat(DISTANCE_BINS.len())));
+        // The two reference rows use the true labels: their shares are 100 and 0 by definition.
+        let rows = &self.rows[..self.rows.len().saturating_sub(2)];
+        if let Some(first) = self.rows.first() {
+            s.push_str(&format!(
+                "| points (all methods) |{}\n",
+                first.by_distance.points.map(|n| format!(" {n} |")).concat()
+            ));
+        }
+        for r in rows {
+            let c = r.by_distance;
+            let cells: String = (0..DISTANCE_BINS.len())
+                .map(|i| match c.points[i] {
+                    0 => " – |".to_string(),
+                    n => format!(" {:.1} |", 100.0 * c.predicted[i] as f64 / n as f64),
+                })
+                .collect();
+            s.push_str(&format!("| {} |{cells}\n", r.method));
         }
         s
     }

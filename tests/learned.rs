@@ -192,6 +192,19 @@ fn short_run(
     resume: bool,
     dev: &Device,
 ) -> sfcnet::learned::input::RawOutput {
+    short_run_with(dir, stop_after, resume, dev, |_| {}).unwrap();
+    let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), dev).unwrap();
+    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, dev).unwrap()
+}
+
+/// The short run on the fixtures with `tweak` applied to its configuration.
+fn short_run_with(
+    dir: &std::path::Path,
+    stop_after: Option<usize>,
+    resume: bool,
+    dev: &Device,
+    tweak: impl Fn(&mut sfcnet::learned::train::TrainConfig),
+) -> Result<(), sfcnet::learned::LearnedError> {
     use sfcnet::learned::train::{TrainConfig, TrainRun, train};
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     let mut cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
@@ -200,10 +213,65 @@ fn short_run(
     cfg.points = (3000, 4000);
     cfg.val_models = 1;
     cfg.checkpoint_every = 100;
+    tweak(&mut cfg);
     let run = TrainRun { data: data.clone(), val: data, out: dir.join("m.sfm"), resume, stop_after };
-    train(&run, &cfg, dev, |_, _, _| {}, |_| {}).unwrap();
-    let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), dev).unwrap();
-    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, dev).unwrap()
+    train(&run, &cfg, dev, |_, _, _| {}, |_| {}).map(|_| ())
+}
+
+#[test]
+fn a_model_trained_without_displacement_moves_no_point() {
+    // The no-displacement ablation: its head is never trained, so the model file must say so
+    // and inference must predict zero vectors (not the untrained head's output).
+    let dev = device("flex").unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    short_run_with(dir.path(), None, false, &dev, |c| {
+        c.epochs = 1;
+        c.displacement = false;
+    })
+    .unwrap();
+    let det = LearnedDetector::from_file(&dir.path().join("m.sfm"), dev.clone()).unwrap();
+    assert!(!det.meta().config.displacement);
+    let pts = box_cloud(3000, 4);
+    let raw = det.raw(&pts).unwrap();
+    assert!(raw.displacement.iter().all(|d| *d == [0.0; 3]));
+    // The same weights with the flag set do move points: the zeros come from the flag.
+    let cfg = ModelConfig { displacement: true, ..det.meta().config };
+    let moved = infer(det.net(), &cfg, &pts, usize::MAX, &dev).unwrap();
+    assert!(moved.displacement.iter().any(|d| d.iter().any(|c| c.abs() > 1e-6)));
+}
+
+#[test]
+fn fine_tuning_starts_from_the_given_model() {
+    let dev = device("flex").unwrap();
+    let base = tempfile::tempdir().unwrap();
+    short_run_with(base.path(), None, false, &dev, |c| c.epochs = 1).unwrap();
+    let init = base.path().join("m.sfm");
+    let (net0, meta0) = file::load(&init, &dev).unwrap();
+    let pts = box_cloud(3000, 4);
+    let before = infer(&net0, &meta0.config, &pts, usize::MAX, &dev).unwrap();
+    // A negligible learning rate: the fine-tuned network answers like the one it started from
+    // (a fresh network from another seed would not).
+    let tuned = tempfile::tempdir().unwrap();
+    short_run_with(tuned.path(), None, false, &dev, |c| {
+        c.epochs = 1;
+        c.lr = 1e-12;
+        c.lr_min = 1e-12;
+        c.seed = 99;
+        c.init = Some(init.clone());
+    })
+    .unwrap();
+    let (net1, meta1) = file::load(&tuned.path().join("m.sfm"), &dev).unwrap();
+    let after = infer(&net1, &meta1.config, &pts, usize::MAX, &dev).unwrap();
+    let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "fine-tuned network moved by {worst}");
+    // A model of the other backbone cannot start the run.
+    let other = tempfile::tempdir().unwrap();
+    let err = short_run_with(other.path(), None, false, &dev, |c| {
+        c.model = ModelConfig::new(Backbone::PcpNet);
+        c.init = Some(init.clone());
+    })
+    .unwrap_err();
+    assert!(err.to_string().contains("--init") && err.to_string().contains("m.sfm"), "{err}");
 }
 
 #[test]

@@ -242,8 +242,12 @@ pub fn infer(
         let qg = Graph::knn(&index, &q, cfg.k_query)?;
         let (l, d) = net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
         logits.extend(l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?);
-        let d = to_vec(d)?;
-        displacement.extend(d.chunks_exact(3).map(|v| [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel]));
+        if cfg.displacement {
+            let d = to_vec(d)?;
+            displacement.extend(d.chunks_exact(3).map(|v| [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel]));
+        } else {
+            displacement.extend(std::iter::repeat_n([0.0; 3], chunk.len()));
+        }
     }
     Ok(RawOutput { logits, displacement, subsample: m, tiles: parts.len() })
 }

@@ -104,6 +104,15 @@ pub struct ModelConfig {
     pub pca_align: bool,
     /// Layer widths.
     pub widths: Widths,
+    /// Whether the displacement head was trained; a model trained without it (the ablation)
+    /// predicts zero displacement instead of its untrained head's output. Files written before
+    /// the field existed have `true`.
+    #[serde(default = "trained_displacement")]
+    pub displacement: bool,
+}
+
+fn trained_displacement() -> bool {
+    true
 }
 
 impl ModelConfig {
@@ -118,6 +127,7 @@ impl ModelConfig {
             k_query: 8,
             pca_align: false,
             widths: Widths { channels: 64, context: 64, query: 128, head: 64 },
+            displacement: true,
         }
     }
 

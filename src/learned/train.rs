@@ -71,6 +71,10 @@ pub struct TrainConfig {
     pub displacement: bool,
     /// Steps between checkpoints.
     pub checkpoint_every: usize,
+    /// Start from this model's weights (fine-tuning) instead of a fresh initialisation; the
+    /// architecture is the model's, and its backbone must be this run's.
+    #[serde(default)]
+    pub init: Option<PathBuf>,
 }
 
 impl TrainConfig {
@@ -93,7 +97,14 @@ impl TrainConfig {
             oracle: true,
             displacement: true,
             checkpoint_every: 200,
+            init: None,
         }
+    }
+
+    /// The model configuration written into model files: the network's, with `displacement`
+    /// telling inference whether the displacement head was trained.
+    pub fn stored_model(&self) -> ModelConfig {
+        ModelConfig { displacement: self.displacement, ..self.model }
     }
 
     /// Learning rate at global step `s` of `total`.
@@ -385,6 +396,23 @@ pub fn train(
             AdamConfig::new().init().from_bytes(Bytes::from_bytes_vec(ob)).map_err(|e| terr(format!("{e:?}")))?;
         (st, net, optim)
     } else {
+        let mut cfg = cfg.clone();
+        let init = match &cfg.init {
+            Some(p) => {
+                let (net, meta) = file::load(p, &ad)?;
+                if meta.config.backbone != cfg.model.backbone {
+                    return Err(terr(format!(
+                        "--init {}: a {:?} model cannot start a {:?} run",
+                        p.display(),
+                        meta.config.backbone,
+                        cfg.model.backbone
+                    )));
+                }
+                cfg.model = ModelConfig { displacement: true, ..meta.config };
+                Some(net)
+            }
+            None => None,
+        };
         cfg.model.validate()?;
         let st = State {
             config: cfg.clone(),
@@ -396,7 +424,9 @@ pub fn train(
             log: Vec::new(),
             epoch_started: 0.0,
         };
-        let net = SfcNet::new(cfg.model.backbone == super::Backbone::PcpNet, &cfg.model.widths, cfg.seed, &ad);
+        let net = init.unwrap_or_else(|| {
+            SfcNet::new(cfg.model.backbone == super::Backbone::PcpNet, &cfg.model.widths, cfg.seed, &ad)
+        });
         (st, net, AdamConfig::new().init())
     };
     let cfg = st.config.clone();
@@ -453,7 +483,7 @@ pub fn train(
             }
         }
         // Validation on a plain (non-autodiff) copy.
-        let meta = ModelMeta { config: cfg.model, threshold: 0.5, training: serde_json::Value::Null };
+        let meta = ModelMeta { config: cfg.stored_model(), threshold: 0.5, training: serde_json::Value::Null };
         let det = LearnedDetector::new(net.valid(), meta, device.clone());
         let (f1, f1b, thr, ptf, ch) = validate(&det, &val_models, cfg.d_max)?;
         let n = st.sums[3].max(1.0);
@@ -474,8 +504,11 @@ pub fn train(
         st.log.push(row.clone());
         if f1b > st.best_f1 {
             st.best_f1 = f1b;
-            let meta =
-                ModelMeta { config: cfg.model, threshold: thr, training: training_record(&cfg, data, val, &st.log) };
+            let meta = ModelMeta {
+                config: cfg.stored_model(),
+                threshold: thr,
+                training: training_record(&cfg, data, val, &st.log),
+            };
             file::save(&files.model, &net.valid(), &meta)?;
         }
         st.epoch += 1;
@@ -530,7 +563,7 @@ fn checkpoint(
     net: &SfcNet,
     optim: &burn::optim::ModuleOptimizer,
 ) -> Result<(), LearnedError> {
-    let meta = ModelMeta { config: st.config.model, threshold: 0.5, training: serde_json::Value::Null };
+    let meta = ModelMeta { config: st.config.stored_model(), threshold: 0.5, training: serde_json::Value::Null };
     file::save(&files.checkpoint.join("net.sfm"), net, &meta)?;
     let ob = optim.into_bytes().map_err(|e| terr(format!("{e:?}")))?;
     let tmp = files.checkpoint.join("optim.partial");

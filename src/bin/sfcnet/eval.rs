@@ -45,6 +45,10 @@ pub struct EvalArgs {
     /// Evaluate only the first N models.
     #[arg(long)]
     max_models: Option<usize>,
+    /// Also print the share of points predicted sharp by true distance to the curves (recall
+    /// inside the band, false-positive rate outside), in units of d_max.
+    #[arg(long)]
+    by_distance: bool,
     /// Also write every number, per shape, as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -80,6 +84,10 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         }
     );
     print!("{}", report.table());
+    if a.by_distance {
+        println!("\npoints predicted sharp (%) by true distance / d_max:");
+        print!("{}", report.distance_table());
+    }
     if !report.extraction.is_empty() {
         println!("\nprimitives (RANSAC lines and circles) matched to the true curves, Hausdorff ≤ {}:", a.match_tol);
         print!("{}", sfcnet::eval::extraction_table(&report.extraction));

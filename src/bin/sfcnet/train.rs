@@ -65,6 +65,10 @@ pub struct TrainArgs {
     /// Rotate PCPNet patches into their principal frame.
     #[arg(long)]
     pca_align: bool,
+    /// Fine-tune: start from this model's weights and architecture (same backbone) instead of a
+    /// fresh network; pair it with a lower --lr and --phase1-epochs 0.
+    #[arg(long)]
+    init: Option<PathBuf>,
     /// Stop cleanly (after a checkpoint) once this many steps are done; --resume continues.
     #[arg(long)]
     max_steps: Option<usize>,
@@ -92,6 +96,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.d_max = a.dmax;
     cfg.oracle = !a.no_oracle;
     cfg.displacement = !a.no_displacement;
+    cfg.init = a.init.clone();
     let dev = device(&a.backend).map_err(|e| e.to_string())?;
     let pb = sfcnet::progress::bar(0, "training", quiet);
     let started = std::time::Instant::now();
