@@ -69,6 +69,13 @@ pub struct TrainConfig {
     pub oracle: bool,
     /// Train the displacement head (`false`: w_d = 0, the no-displacement ablation).
     pub displacement: bool,
+    /// The masked MSE covers points within `disp_band · d_max` of a curve. 1 is the paper's
+    /// mask (oracle-sharp points only); a wider band also teaches the displacement of points
+    /// just outside the band, where the classifier's border errors lie, so that those false
+    /// positives are moved onto the crease as well. Files written before the field existed
+    /// have 1.
+    #[serde(default = "paper_disp_band")]
+    pub disp_band: f32,
     /// Steps between checkpoints.
     pub checkpoint_every: usize,
     /// Start from this model's weights (fine-tuning) instead of a fresh initialisation; the
@@ -96,6 +103,7 @@ impl TrainConfig {
             val_models: 40,
             oracle: true,
             displacement: true,
+            disp_band: 1.0,
             checkpoint_every: 200,
             init: None,
         }
@@ -115,6 +123,10 @@ impl TrainConfig {
         let t = (s - self.warmup) as f64 / (total.saturating_sub(self.warmup).max(1)) as f64;
         self.lr_min + 0.5 * (self.lr - self.lr_min) * (1.0 + (std::f64::consts::PI * t.min(1.0)).cos())
     }
+}
+
+fn paper_disp_band() -> f32 {
+    1.0
 }
 
 /// One row of the training log (one per epoch).
@@ -221,6 +233,15 @@ fn draw(item: &Item, cfg: &TrainConfig, seed: u64) -> (Vec<[f32; 3]>, Labels) {
     (pts, lab)
 }
 
+/// Weight of each kept point in the masked MSE: its crop weight where its true distance is
+/// within `disp_band · d_max`, else 0. At band 1 this is exactly the oracle's labels (no float
+/// round trip of the distance).
+fn displacement_mask(lab: &Labels, keep: &[usize], weight: &[f32], cfg: &TrainConfig) -> Vec<f32> {
+    let band = cfg.disp_band * cfg.d_max;
+    let in_band = |i: usize| if cfg.disp_band == 1.0 { lab.sharp[i] } else { lab.distance[i] <= band };
+    keep.iter().zip(weight).map(|(&i, w)| if in_band(i) { *w } else { 0.0 }).collect()
+}
+
 /// Loss terms of one cloud on the autodiff device: `(total, bce, mse)`.
 fn step_loss(
     net: &SfcNet,
@@ -259,7 +280,7 @@ fn step_loss(
     let (logit, disp) = net.answer(b, t.queries, t.query_graph, mc.k_query);
     let n = keep_pts.len();
     let y: Vec<f32> = keep_pts.iter().map(|&i| if lab.sharp[i] { 1.0 } else { 0.0 }).collect();
-    let mask: Vec<f32> = y.iter().zip(&weight).map(|(a, b)| a * b).collect();
+    let mask = displacement_mask(lab, &keep_pts, &weight, cfg);
     let target: Vec<[f32; 3]> = keep_pts.iter().map(|&i| lab.displacement[i].map(|c| c * inv)).collect();
     let yt = Tensor::<1>::from_data(TensorData::new(y, [n]), device);
     let wt = Tensor::<1>::from_data(TensorData::new(weight, [n]), device);
@@ -414,6 +435,9 @@ pub fn train(
             None => None,
         };
         cfg.model.validate()?;
+        if !(cfg.disp_band.is_finite() && cfg.disp_band > 0.0) {
+            return Err(LearnedError::Config(format!("disp_band {} must be positive", cfg.disp_band)));
+        }
         let st = State {
             config: cfg.clone(),
             epoch: 0,
@@ -595,4 +619,29 @@ fn write_csv(path: &Path, log: &[EpochRow]) -> Result<(), LearnedError> {
         .map_err(terr)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn displacement_mask_follows_the_band() {
+        let mut cfg = TrainConfig::new(ModelConfig::new(super::super::Backbone::Dgcnn));
+        cfg.d_max = 0.03;
+        let distance = vec![0.01, 0.03, 0.045, 0.059, 0.07, f32::INFINITY];
+        let lab = Labels {
+            sharp: distance.iter().map(|d| *d <= 0.03).collect(),
+            displacement: vec![[0.0; 3]; distance.len()],
+            distance,
+        };
+        let keep: Vec<usize> = (0..6).collect();
+        let mut weight = vec![1.0; 6];
+        weight[0] = 0.0; // outside the crop's inner ball
+        assert_eq!(displacement_mask(&lab, &keep, &weight, &cfg), vec![0.0, 1.0, 0.0, 0.0, 0.0, 0.0]);
+        cfg.disp_band = 2.0;
+        assert_eq!(displacement_mask(&lab, &keep, &weight, &cfg), vec![0.0, 1.0, 1.0, 1.0, 0.0, 0.0]);
+        // Kept points are indices into the labels.
+        assert_eq!(displacement_mask(&lab, &[4, 2], &[1.0, 1.0], &cfg), vec![0.0, 1.0]);
+    }
 }

@@ -62,6 +62,10 @@ pub struct TrainArgs {
     /// Ablation: do not train the displacement head.
     #[arg(long)]
     no_displacement: bool,
+    /// The displacement loss covers points within this many d_max of a curve (1: the paper's
+    /// mask, the oracle-sharp points).
+    #[arg(long, default_value_t = 1.0)]
+    disp_band: f32,
     /// Rotate PCPNet patches into their principal frame.
     #[arg(long)]
     pca_align: bool,
@@ -97,6 +101,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.oracle = !a.no_oracle;
     cfg.displacement = !a.no_displacement;
     cfg.init = a.init.clone();
+    cfg.disp_band = a.disp_band;
     let dev = device(&a.backend).map_err(|e| e.to_string())?;
     let pb = sfcnet::progress::bar(0, "training", quiet);
     let started = std::time::Instant::now();
