@@ -125,6 +125,21 @@ pub struct ShapeResult {
     pub seconds: f64,
     /// Points and predicted-sharp points per bin of true distance (see [`DISTANCE_BINS`]).
     pub by_distance: DistanceCounts,
+    /// Where PtF comes from (see [`PtfParts`]).
+    pub ptf_parts: PtfParts,
+}
+
+/// PtF split by where the predicted sharp points lie, to tell the displacement's effect from
+/// the classifier's errors: each is a PtF over a subset of the predicted sharp points (`None`
+/// when the subset is empty or the shape has no curve).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PtfParts {
+    /// True positives at their input positions.
+    pub true_positives_raw: Option<f64>,
+    /// True positives at their consolidated positions.
+    pub true_positives: Option<f64>,
+    /// All predictions but the far false positives (true distance > 4 d_max), consolidated.
+    pub without_far: Option<f64>,
 }
 
 /// Upper edges of the true-distance bins, in units of d_max (the last bin is open, and holds
@@ -132,6 +147,10 @@ pub struct ShapeResult {
 /// recall, outside it is its false-positive rate, so the table says whether errors sit at the
 /// band's border (localisation) or far from any curve (confusion with other geometry).
 pub const DISTANCE_BINS: [f32; 6] = [0.5, 1.0, 1.5, 2.0, 4.0, f32::INFINITY];
+
+/// A predicted sharp point farther than this many d_max from every curve is a far false
+/// positive in [`PtfParts`].
+pub const FAR_FALSE_POSITIVE: f32 = 4.0;
 
 /// Counts per bin of [`DISTANCE_BINS`].
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
@@ -181,6 +200,20 @@ pub fn score(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], seconds: f
         predicted_sharp: pts.len(),
         seconds,
         by_distance: DistanceCounts::new(sharp, &p.truth.distance, p.truth_d_max),
+        ptf_parts: ptf_parts(p, sharp, consolidated),
+    }
+}
+
+fn ptf_parts(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]]) -> PtfParts {
+    let far = FAR_FALSE_POSITIVE * p.truth_d_max;
+    let subset = |keep: &dyn Fn(usize) -> bool, at: &[[f32; 3]]| {
+        let pts: Vec<[f32; 3]> = (0..sharp.len()).filter(|&i| sharp[i] && keep(i)).map(|i| at[i]).collect();
+        ptf(&pts, &p.index)
+    };
+    PtfParts {
+        true_positives_raw: subset(&|i| p.truth.sharp[i], &p.points),
+        true_positives: subset(&|i| p.truth.sharp[i], consolidated),
+        without_far: subset(&|i| p.truth.distance[i] <= far, consolidated),
     }
 }
 
@@ -201,6 +234,8 @@ pub struct MethodRow {
     pub seconds_per_cloud: f64,
     /// Points and predicted-sharp points per true-distance bin, summed over shapes.
     pub by_distance: DistanceCounts,
+    /// Mean [`PtfParts`] over the shapes that have each.
+    pub ptf_parts: PtfParts,
     /// Per-shape results.
     pub shapes: Vec<ShapeResult>,
 }
@@ -218,6 +253,11 @@ impl MethodRow {
             chamfer: avg(|s| s.chamfer),
             shapes_without_prediction: shapes.iter().filter(|s| s.predicted_sharp == 0).count(),
             seconds_per_cloud: shapes.iter().map(|s| s.seconds).sum::<f64>() / shapes.len().max(1) as f64,
+            ptf_parts: PtfParts {
+                true_positives_raw: avg(|s| s.ptf_parts.true_positives_raw),
+                true_positives: avg(|s| s.ptf_parts.true_positives),
+                without_far: avg(|s| s.ptf_parts.without_far),
+            },
             by_distance: shapes.iter().fold(DistanceCounts::default(), |mut c, s| {
                 c.add(&s.by_distance);
                 c
@@ -361,6 +401,27 @@ impl Report {
                 })
                 .collect();
             s.push_str(&format!("| {} |{cells}\n", r.method));
+        }
+        s
+    }
+
+    /// Where each method's PtF comes from (×10⁻², means over shapes): its true positives before
+    /// and after consolidation, and all its predictions but the far false positives.
+    pub fn ptf_parts_table(&self) -> String {
+        let opt = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.2}", 100.0 * x));
+        let mut s = format!(
+            "| method | PtF | true positives, raw | true positives, consolidated | without predictions > {FAR_FALSE_POSITIVE} d_max |\n|---|---:|---:|---:|---:|\n"
+        );
+        for r in &self.rows[..self.rows.len().saturating_sub(2)] {
+            let p = r.ptf_parts;
+            s.push_str(&format!(
+                "| {} | {} | {} | {} | {} |\n",
+                r.method,
+                opt(r.ptf),
+                opt(p.true_positives_raw),
+                opt(p.true_positives),
+                opt(p.without_far)
+            ));
         }
         s
     }

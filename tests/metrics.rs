@@ -74,3 +74,61 @@ fn primitive_matching_by_hand() {
     // A tolerance below the circle's offset leaves only the segment.
     assert_eq!(score_primitives(&prims, &curves, 0.025).matched, 1);
 }
+
+/// Distance from `p` to the nearest of the 12 edges of the cube [-1,1]³, by brute force.
+fn cube_edge_distance(p: &[f32; 3]) -> f64 {
+    let p = p.map(|c| c as f64);
+    let mut best = f64::INFINITY;
+    for a in 0..3 {
+        let (b, c) = ((a + 1) % 3, (a + 2) % 3);
+        for sb in [-1.0, 1.0] {
+            for sc in [-1.0, 1.0] {
+                let along = (p[a].abs() - 1.0).max(0.0);
+                best = best.min((along * along + (p[b] - sb) * (p[b] - sb) + (p[c] - sc) * (p[c] - sc)).sqrt());
+            }
+        }
+    }
+    best
+}
+
+#[test]
+fn ptf_parts_and_distance_bins_by_brute_force() {
+    use sfcnet::eval::{DISTANCE_BINS, prepare, score};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
+    let (obj, yml) = (dir.join("cube.obj"), dir.join("cube_features.yml"));
+    let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+    let params = EvalParams { points: 4000, noise: 0.02, ..Default::default() };
+    let p = prepare(&obj, &gt, 0, &params).unwrap();
+    let d: Vec<f64> = p.points.iter().map(cube_edge_distance).collect();
+    let mean_where = |keep: &dyn Fn(f64) -> bool| {
+        let v: Vec<f64> = d.iter().copied().filter(|x| keep(*x)).collect();
+        v.iter().sum::<f64>() / v.len() as f64
+    };
+    // A method that labels every point sharp and moves none.
+    let all = vec![true; p.points.len()];
+    let r = score(&p, &all, &p.points, 0.0);
+    let close = |a: Option<f64>, b: f64| (a.unwrap() - b).abs() < 1e-4;
+    let in_band = mean_where(&|x| x <= 0.03);
+    assert!(close(r.ptf_parts.true_positives_raw, in_band), "{:?} vs {in_band}", r.ptf_parts);
+    assert!(close(r.ptf_parts.true_positives, in_band));
+    let near = mean_where(&|x| x <= 0.12);
+    assert!(close(r.ptf_parts.without_far, near), "{:?} vs {near}", r.ptf_parts);
+    assert!(close(r.ptf, mean_where(&|_| true)));
+    // Every point falls in its bin of distance / d_max (a point within 1e-5 of a bin edge may
+    // go either way), and a method predicting everything has every share 100%.
+    let mut lo = 0.0;
+    for (i, e) in DISTANCE_BINS.iter().enumerate() {
+        let hi = *e as f64 * 0.03;
+        let sure = d.iter().filter(|x| **x > lo + 1e-5 && **x <= hi - 1e-5).count() as u64;
+        let maybe = d.iter().filter(|x| **x > lo - 1e-5 && **x <= hi + 1e-5).count() as u64;
+        let got = r.by_distance.points[i];
+        assert!((sure..=maybe).contains(&got), "bin {i}: {got} not in {sure}..={maybe}");
+        assert_eq!(r.by_distance.predicted[i], got);
+        lo = hi;
+    }
+    // Moving every point by its true displacement puts the true positives on the edges.
+    let moved: Vec<[f32; 3]> =
+        p.points.iter().zip(&p.truth.displacement).map(|(q, v)| [q[0] + v[0], q[1] + v[1], q[2] + v[2]]).collect();
+    let r = score(&p, &all, &moved, 0.0);
+    assert!(r.ptf_parts.true_positives.unwrap() < 1e-4, "{:?}", r.ptf_parts);
+}

@@ -46,7 +46,8 @@ pub struct EvalArgs {
     #[arg(long)]
     max_models: Option<usize>,
     /// Also print the share of points predicted sharp by true distance to the curves (recall
-    /// inside the band, false-positive rate outside), in units of d_max.
+    /// inside the band, false-positive rate outside), in units of d_max, and PtF split into
+    /// true positives (raw and consolidated) and predictions without far false positives.
     #[arg(long)]
     by_distance: bool,
     /// Also write every number, per shape, as JSON.
@@ -87,6 +88,8 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     if a.by_distance {
         println!("\npoints predicted sharp (%) by true distance / d_max:");
         print!("{}", report.distance_table());
+        println!("\nwhere PtF comes from (×1e-2):");
+        print!("{}", report.ptf_parts_table());
     }
     if !report.extraction.is_empty() {
         println!("\nprimitives (RANSAC lines and circles) matched to the true curves, Hausdorff ≤ {}:", a.match_tol);
