@@ -3,13 +3,17 @@
 # (data/test: `sfcnet data synth --count 200 --seed 3 --out data/test`), with the embedded model.
 # Writes markdown to OUT (default target/tables/) and prints it. Needs the CGAL VCM harness:
 #   cmake -S benches/cgal_vcm -B target/cgal_vcm && cmake --build target/cgal_vcm
-# Usage: benches/learned_tables.sh [TEST_DIR] [OUT]
+# Usage: [METHODS=learned,classic,vcm] [MODEL=M.sfm] benches/learned_tables.sh [TEST_DIR] [OUT]
+# METHODS=learned MODEL=candidate.sfm re-measures only a candidate model's rows (the classic and
+# VCM rows do not depend on it, and every evaluation is seeded).
 set -euo pipefail
 test=${1:-data/test}
 out=${2:-target/tables}
 mkdir -p "$out"
 bin=target/release/sfcnet
 vcm=target/cgal_vcm/sfcnet_vcm
+methods=${METHODS:-learned,classic,vcm}
+model=${MODEL:+--model $MODEL}
 
 # Table 2 (noise 0.01, d_max 0.03): learned, classic, CGAL VCM and the two reference rows, with
 # the primitive table (Figure 8) for the first method, learned; then robustness: noise at
@@ -18,11 +22,12 @@ vcm=target/cgal_vcm/sfcnet_vcm
 ev() { # NAME NOISE DMAX [more eval options]
   local name=$1 noise=$2 dmax=$3
   shift 3
-  $bin eval -q --data "$test" --method learned,classic,vcm --vcm-bin "$vcm" --noise "$noise" --dmax "$dmax" "$@" > "$out/r_$name.md"
+  # shellcheck disable=SC2086 # $model is empty or two words
+  $bin eval -q --data "$test" --method "$methods" $model --vcm-bin "$vcm" --noise "$noise" --dmax "$dmax" "$@" > "$out/r_$name.md"
 }
 export -f ev
-export bin test vcm out
-printf '%s\n' "n1 0.01 0.03 --extract --json $out/main.json" "n0 0 0.03" "n2 0.02 0.03" "n3 0.03 0.03" \
+export bin test vcm out methods model
+printf '%s\n' "n1 0.01 0.03 --extract --by-distance --json $out/main.json" "n0 0 0.03" "n2 0.02 0.03" "n3 0.03 0.03" \
   "d2 0.01 0.02" "d5 0.01 0.05" | xargs -P 2 -L 1 bash -c 'ev "$@"' ev
 cp "$out/r_n1.md" "$out/main.md"
 : > "$out/robustness.md"
@@ -34,8 +39,10 @@ for r in "n0 noise 0, d_max 0.03" "n1 noise 0.01, d_max 0.03" "n2 noise 0.02, d_
 done
 
 # Density: the same 20 test parts at 10k and at 1M points.
-$bin eval -q --data "$test" --max-models 20 --points 10000 --method learned --json "$out/d10k.json" > "$out/density_10k.md"
-$bin eval -q --data "$test" --max-models 20 --points 1000000 --method learned --json "$out/d1m.json" > "$out/density_1m.md"
+# shellcheck disable=SC2086
+$bin eval -q --data "$test" --max-models 20 --points 10000 --method learned $model --json "$out/d10k.json" > "$out/density_10k.md"
+# shellcheck disable=SC2086
+$bin eval -q --data "$test" --max-models 20 --points 1000000 --method learned $model --json "$out/d1m.json" > "$out/density_1m.md"
 python3 - "$out" <<'PY'
 import json, sys
 o = sys.argv[1]
