@@ -174,6 +174,25 @@ fn eval_prints_the_table_with_reference_rows_and_json() {
     assert!(rows[3]["ptf"].as_f64().unwrap() < 1e-5);
     assert!(rows[2]["ptf"].as_f64().unwrap() > 0.005, "without displacement the points stay off the curves");
     assert_eq!(rows[0]["shapes"].as_array().unwrap().len(), 3);
+    // Per-bin counts in the JSON add up to the points evaluated, and the printed shares of the
+    // classic row are its predicted counts over the bin counts.
+    let counts = |key: &str| -> Vec<u64> {
+        rows[1]["by_distance"][key].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect()
+    };
+    let (points, predicted) = (counts("points"), counts("predicted"));
+    assert_eq!(points.iter().sum::<u64>(), 3 * 3000);
+    let o = sfcnet()
+        .args(["eval", "-q", "--data", ABC, "--points", "3000", "--method", "classic", "--by-distance"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8(o.stdout).unwrap();
+    let row = text.lines().filter(|l| l.starts_with("| classic |")).nth(1).unwrap_or_else(|| panic!("{text}"));
+    let shares: Vec<f64> = row.split('|').skip(2).filter_map(|c| c.trim().parse().ok()).collect();
+    for (i, share) in shares.iter().enumerate() {
+        let want = 100.0 * predicted[i] as f64 / points[i] as f64;
+        assert!((share - want).abs() < 0.051, "bin {i}: {share} vs {want}");
+    }
+    assert!(text.contains("where PtF comes from") && text.contains("true positives, consolidated"), "{text}");
 }
 
 #[test]
