@@ -181,8 +181,9 @@ fn draw(log: &[EpochRow]) -> Canvas {
     c.legend(&left, &[("total".into(), BLACK), ("BCE".into(), red), ("masked MSE".into(), blue)]);
     let (ptf, ptf_max) = scaled(&col(|r| r.val_ptf), false);
     let (chamfer, chamfer_max) = scaled(&col(|r| r.val_chamfer), false);
-    c.series(&right, &col(|r| r.val_f1_best), red);
+    // The best-threshold F1 on top: it often equals the F1 at 0.5.
     c.series(&right, &col(|r| r.val_f1), pink);
+    c.series(&right, &col(|r| r.val_f1_best), red);
     c.series(&right, &ptf, blue);
     c.series(&right, &chamfer, green);
     c.legend(
