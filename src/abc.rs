@@ -3,8 +3,9 @@
 //! `sfcnet data synth`.
 //!
 //! Decisions where ABC's documentation is silent:
-//! - only curves with `sharp: true` are kept; curves of unknown type are reported in
-//!   [`GroundTruth::unsupported`], never dropped silently;
+//! - only curves with `sharp: true` make labels; curves of unknown type are reported in
+//!   [`GroundTruth::unsupported`], never dropped silently; curves with `sharp: false` are kept
+//!   apart in [`GroundTruth::smooth`] for error analysis;
 //! - a `Line` becomes the segment between the extreme vertices of `vert_indices` along its
 //!   `direction` (first and last vertex when there is no direction);
 //! - a `Circle`/`Ellipse` covers the range of its `vert_parameters` (angle, or eccentric
@@ -148,6 +149,13 @@ pub struct GroundTruth {
     pub curves: Vec<SharpCurve>,
     /// Sharp curves of unknown type.
     pub unsupported: Vec<UnsupportedCurve>,
+    /// Curves marked `sharp: false` (fillet boundaries, seams, bends under the sharpness
+    /// angle). They never make labels; evaluation uses them to tell how many false positives
+    /// sit on such curves. A malformed or unsupported one is left out and counted in
+    /// [`GroundTruth::smooth_skipped`] (a bad smooth curve must not stop a model loading).
+    pub smooth: Vec<SharpCurve>,
+    /// Curves marked not sharp that could not be modelled.
+    pub smooth_skipped: usize,
 }
 
 #[derive(Deserialize)]
@@ -199,8 +207,13 @@ pub fn load(obj: &Path, features: &Path) -> Result<GroundTruth, AbcError> {
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
     let mut curves = Vec::new();
     let mut unsupported = Vec::new();
+    let (mut smooth, mut smooth_skipped) = (Vec::new(), 0);
     for (index, raw) in file.curves.iter().enumerate() {
         if !raw.sharp {
+            match convert(raw, &mesh) {
+                Ok(Some(c)) => smooth.push(c),
+                _ => smooth_skipped += 1,
+            }
             continue;
         }
         let err =
@@ -211,7 +224,7 @@ pub fn load(obj: &Path, features: &Path) -> Result<GroundTruth, AbcError> {
             Err(reason) => return Err(err(reason)),
         }
     }
-    Ok(GroundTruth { mesh, curves, unsupported })
+    Ok(GroundTruth { mesh, curves, unsupported, smooth, smooth_skipped })
 }
 
 fn v3(a: [f64; 3]) -> V3 {

@@ -94,6 +94,8 @@ pub struct Prepared {
     pub samples: Vec<[f32; 3]>,
     /// The label threshold `truth` was computed with.
     pub truth_d_max: f32,
+    /// Each point's distance to the nearest curve marked not sharp (infinite without one).
+    pub smooth_distance: Vec<f32>,
 }
 
 /// Samples, noises and labels model number `i`.
@@ -105,7 +107,12 @@ pub fn prepare(name: &Path, gt: &GroundTruth, i: usize, params: &EvalParams) -> 
     let samples = curve_samples(&gt.curves, CHAMFER_SPACING);
     let index = CurveIndex::new(gt.curves, INDEX_SPACING);
     let truth = label(&points, &index, params.d_max);
-    Ok(Prepared { name: name.to_path_buf(), points, truth, index, samples, truth_d_max: params.d_max })
+    let smooth_distance = if gt.smooth.is_empty() {
+        vec![f32::INFINITY; points.len()]
+    } else {
+        label(&points, &CurveIndex::new(gt.smooth, INDEX_SPACING), params.d_max).distance
+    };
+    Ok(Prepared { name: name.to_path_buf(), points, truth, index, samples, truth_d_max: params.d_max, smooth_distance })
 }
 
 /// One method's result on one shape.
@@ -127,6 +134,53 @@ pub struct ShapeResult {
     pub by_distance: DistanceCounts,
     /// Where PtF comes from (see [`PtfParts`]).
     pub ptf_parts: PtfParts,
+    /// False positives on curves marked not sharp (see [`SmoothCounts`]).
+    pub smooth: SmoothCounts,
+}
+
+/// How many of a method's false positives lie on curves the ground truth marks *not* sharp
+/// (fillet boundaries, bends under the sharpness angle): a detector that flags those is
+/// disagreeing with the labelling convention rather than missing the geometry, and the cure is
+/// different (hard negatives, not localisation).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct SmoothCounts {
+    /// Points outside the band (true distance > d_max) within d_max of a curve marked not sharp.
+    pub near_smooth: u64,
+    /// Of those, the points predicted sharp.
+    pub near_smooth_predicted: u64,
+    /// All false positives.
+    pub false_positives: u64,
+}
+
+impl SmoothCounts {
+    /// Counts `sharp` against each point's true distance to the sharp curves and to the curves
+    /// marked not sharp, `d_max` being the band.
+    ///
+    /// # Example
+    /// ```
+    /// let c = sfcnet::eval::SmoothCounts::new(&[true, true, false], &[0.5, 0.5, 0.5], &[0.01, 0.5, 0.0], 0.03);
+    /// assert_eq!((c.near_smooth, c.near_smooth_predicted, c.false_positives), (2, 1, 2));
+    /// ```
+    pub fn new(sharp: &[bool], distance: &[f32], smooth_distance: &[f32], d_max: f32) -> Self {
+        let mut c = SmoothCounts::default();
+        for ((s, d), ds) in sharp.iter().zip(distance).zip(smooth_distance) {
+            if *d <= d_max {
+                continue;
+            }
+            c.false_positives += u64::from(*s);
+            if *ds <= d_max {
+                c.near_smooth += 1;
+                c.near_smooth_predicted += u64::from(*s);
+            }
+        }
+        c
+    }
+
+    fn add(&mut self, o: &SmoothCounts) {
+        self.near_smooth += o.near_smooth;
+        self.near_smooth_predicted += o.near_smooth_predicted;
+        self.false_positives += o.false_positives;
+    }
 }
 
 /// PtF split by where the predicted sharp points lie, to tell the displacement's effect from
@@ -201,6 +255,7 @@ pub fn score(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], seconds: f
         seconds,
         by_distance: DistanceCounts::new(sharp, &p.truth.distance, p.truth_d_max),
         ptf_parts: ptf_parts(p, sharp, consolidated),
+        smooth: SmoothCounts::new(sharp, &p.truth.distance, &p.smooth_distance, p.truth_d_max),
     }
 }
 
@@ -236,6 +291,8 @@ pub struct MethodRow {
     pub by_distance: DistanceCounts,
     /// Mean [`PtfParts`] over the shapes that have each.
     pub ptf_parts: PtfParts,
+    /// [`SmoothCounts`] summed over shapes.
+    pub smooth: SmoothCounts,
     /// Per-shape results.
     pub shapes: Vec<ShapeResult>,
 }
@@ -260,6 +317,10 @@ impl MethodRow {
             },
             by_distance: shapes.iter().fold(DistanceCounts::default(), |mut c, s| {
                 c.add(&s.by_distance);
+                c
+            }),
+            smooth: shapes.iter().fold(SmoothCounts::default(), |mut c, s| {
+                c.add(&s.smooth);
                 c
             }),
             shapes,
@@ -401,6 +462,32 @@ impl Report {
                 })
                 .collect();
             s.push_str(&format!("| {} |{cells}\n", r.method));
+        }
+        s
+    }
+
+    /// False positives on curves marked not sharp, one row per method (empty when no model has
+    /// such a curve).
+    pub fn smooth_table(&self) -> String {
+        let rows = &self.rows[..self.rows.len().saturating_sub(2)];
+        let Some(first) = rows.first() else { return String::new() };
+        if first.smooth.near_smooth == 0 {
+            return String::new();
+        }
+        let pct =
+            |a: u64, b: u64| if b == 0 { "–".to_string() } else { format!("{:.1}", 100.0 * a as f64 / b as f64) };
+        let mut s = format!(
+            "| method | points outside the band within d_max of a non-sharp curve ({}): predicted sharp (%) | share of all false positives (%) |\n|---|---:|---:|\n",
+            first.smooth.near_smooth
+        );
+        for r in rows {
+            let c = r.smooth;
+            s.push_str(&format!(
+                "| {} | {} | {} |\n",
+                r.method,
+                pct(c.near_smooth_predicted, c.near_smooth),
+                pct(c.near_smooth_predicted, c.false_positives)
+            ));
         }
         s
     }

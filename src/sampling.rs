@@ -71,6 +71,14 @@ impl GroundTruth {
             normals: self.mesh.normals.clone(),
         };
         let curves = self.curves.iter().map(|c| c.normalized(&center, norm.scale)).collect();
-        Ok((GroundTruth { mesh, curves, unsupported: self.unsupported.clone() }, norm))
+        let smooth = self.smooth.iter().map(|c| c.normalized(&center, norm.scale)).collect();
+        let gt = GroundTruth {
+            mesh,
+            curves,
+            unsupported: self.unsupported.clone(),
+            smooth,
+            smooth_skipped: self.smooth_skipped,
+        };
+        Ok((gt, norm))
     }
 }

@@ -43,7 +43,11 @@ fn cube_has_twelve_unit_edges_through_its_vertices() {
 fn cylinder_circles_closed_arc_and_non_sharp_seam() {
     let (o, f) = fixture("cylinder");
     let gt = load(&o, &f).unwrap();
-    assert_eq!(gt.curves.len(), 3, "two rims and the quarter arc; the non-sharp seam is dropped");
+    assert_eq!(gt.curves.len(), 3, "two rims and the quarter arc; the non-sharp seam makes no label");
+    // The seam is kept apart, for error analysis: the segment from vertex 0 to vertex 16.
+    assert_eq!((gt.smooth.len(), gt.smooth_skipped), (1, 0));
+    let SharpCurve::Segment(seam) = &gt.smooth[0] else { panic!("the seam is not a segment") };
+    assert!((seam.a - vertex(&gt.mesh, 0)).norm() < 1e-9 && (seam.b - vertex(&gt.mesh, 16)).norm() < 1e-9);
     let SharpCurve::Circle(bottom) = &gt.curves[0] else { panic!("not a circle") };
     assert!(bottom.sweep >= TAU && gt.curves[0].curve().is_closed());
     assert!((gt.curves[1].curve().length() - TAU).abs() < 1e-12);
@@ -122,6 +126,17 @@ fn malformed_files_name_the_file_and_curve() {
     let e =
         load_with("curves:\n- type: Line\n  sharp: true\n  vert_indices: [0, 1]\n  direction: [0, 0, 0]\n").to_string();
     assert!(e.contains("`direction` is zero"), "{e}");
+}
+
+#[test]
+fn a_malformed_non_sharp_curve_is_counted_not_fatal() {
+    let (o, _) = fixture("cube");
+    let t = tempfile::tempdir().unwrap();
+    let f = t.path().join("f.yml");
+    let yml = "curves:\n- type: Line\n  sharp: false\n  vert_indices: [0, 99]\n- type: Line\n  sharp: false\n  vert_indices: [0, 1]\n- type: Line\n  sharp: true\n  vert_indices: [0, 1]\n";
+    std::fs::write(&f, yml).unwrap();
+    let gt = load(&o, &f).unwrap();
+    assert_eq!((gt.curves.len(), gt.smooth.len(), gt.smooth_skipped), (1, 1, 1));
 }
 
 #[test]

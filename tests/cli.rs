@@ -336,3 +336,47 @@ fn cgal_vcm_peer_runs_through_eval() {
         .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("/nonexistent/vcm"));
 }
+
+#[test]
+fn train_takes_the_architecture_options_and_refuses_bad_ones() {
+    let abc = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/abc");
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("m.sfm");
+    let arch = ["--voxel", "0.05", "--k", "12", "--k-query", "6", "--k-ctx", "20", "--channels", "16"];
+    let st = sfcnet()
+        .args(["train", "-q", "--data", abc, "--val", abc, "--epochs", "1", "--max-models", "1", "--val-models", "1"])
+        .args(arch)
+        .args(["--query-width", "24", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let dev = sfcnet::learned::device("flex").unwrap();
+    let (_, meta) = sfcnet::learned::file::load(&out, &dev).unwrap();
+    let c = meta.config;
+    assert_eq!((c.voxel, c.k, c.k_query, c.k_ctx), (0.05, 12, 6, 20));
+    assert_eq!((c.widths.channels, c.widths.query), (16, 24));
+    // Fine-tuning keeps the file's layer shapes and neighbourhoods unless told otherwise.
+    let tuned = d.path().join("t.sfm");
+    let st = sfcnet()
+        .args(["train", "-q", "--data", abc, "--val", abc, "--epochs", "1", "--max-models", "1", "--val-models", "1"])
+        .args(["--phase1-epochs", "0", "--k-query", "10", "--init"])
+        .arg(&out)
+        .arg("--out")
+        .arg(&tuned)
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let (_, meta) = sfcnet::learned::file::load(&tuned, &dev).unwrap();
+    assert_eq!((meta.config.voxel, meta.config.k_query, meta.config.widths), (0.05, 10, c.widths));
+    // Out-of-range values are refused before any work, naming the option's field.
+    for (flag, value, name) in [("--voxel", "0", "voxel"), ("--k", "0", "k = 0"), ("--channels", "1", "channels")] {
+        let st = sfcnet()
+            .args(["train", "-q", "--data", abc, "--val", abc, flag, value, "--out"])
+            .arg(d.path().join("bad.sfm"))
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&st.stderr);
+        assert!(!st.status.success() && err.contains(name), "{flag} {value}: {err}");
+    }
+}

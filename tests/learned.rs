@@ -264,6 +264,19 @@ fn fine_tuning_starts_from_the_given_model() {
     let after = infer(&net1, &meta1.config, &pts, usize::MAX, &dev).unwrap();
     let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "fine-tuned network moved by {worst}");
+    // The neighbourhoods are the run's (no parameter depends on them), the layer shapes the
+    // file's: a finer voxel is taken, a different width is not.
+    let finer = tempfile::tempdir().unwrap();
+    short_run_with(finer.path(), Some(1), false, &dev, |c| {
+        c.model.voxel = 0.045;
+        c.model.k_query = 12;
+        c.model.widths.channels = 8;
+        c.init = Some(init.clone());
+    })
+    .unwrap();
+    let (_, meta2) = file::load(&finer.path().join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
+    assert_eq!((meta2.config.voxel, meta2.config.k_query), (0.045, 12));
+    assert_eq!(meta2.config.widths, meta0.config.widths);
     // A model of the other backbone cannot start the run.
     let other = tempfile::tempdir().unwrap();
     let err = short_run_with(other.path(), None, false, &dev, |c| {

@@ -132,3 +132,36 @@ fn ptf_parts_and_distance_bins_by_brute_force() {
     let r = score(&p, &all, &moved, 0.0);
     assert!(r.ptf_parts.true_positives.unwrap() < 1e-4, "{:?}", r.ptf_parts);
 }
+
+#[test]
+fn false_positives_on_a_non_sharp_seam_by_brute_force() {
+    use sfcnet::eval::{prepare, score};
+    // The cylinder fixture (radius 1, height 2; normalised: centred, unit scale): sharp rims at
+    // z = ±1 and a non-sharp seam along x = 1, y = 0.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
+    let (obj, yml) = (dir.join("cylinder.obj"), dir.join("cylinder_features.yml"));
+    let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+    let p = prepare(&obj, &gt, 0, &EvalParams { points: 5000, ..Default::default() }).unwrap();
+    let f = |q: &[f32; 3]| q.map(|c| c as f64);
+    let rim = |q: [f64; 3]| {
+        let r = (q[0] * q[0] + q[1] * q[1]).sqrt() - 1.0;
+        (r * r + (q[2] - 1.0).powi(2)).sqrt().min((r * r + (q[2] + 1.0).powi(2)).sqrt())
+    };
+    let seam = |q: [f64; 3]| {
+        let z = q[2].clamp(-1.0, 1.0);
+        ((q[0] - 1.0).powi(2) + q[1] * q[1] + (q[2] - z).powi(2)).sqrt()
+    };
+    // Points within 1e-5 of either threshold may go either way.
+    let count =
+        |a: f64, b: f64| p.points.iter().filter(|q| rim(f(q)) > 0.03 + a && seam(f(q)) <= 0.03 - b).count() as u64;
+    let (sure, maybe) = (count(1e-5, 1e-5), count(-1e-5, -1e-5));
+    let all = vec![true; p.points.len()];
+    let c = score(&p, &all, &p.points, 0.0).smooth;
+    assert!(sure > 20 && (sure..=maybe).contains(&c.near_smooth), "{} not in {sure}..={maybe}", c.near_smooth);
+    assert_eq!(c.near_smooth_predicted, c.near_smooth);
+    let fp = p.points.iter().filter(|q| rim(f(q)) > 0.03).count() as u64;
+    assert!(c.false_positives.abs_diff(fp) <= 2, "{} vs {fp}", c.false_positives);
+    // Labelling nothing sharp leaves no false positive anywhere.
+    let c = score(&p, &vec![false; p.points.len()], &p.points, 0.0).smooth;
+    assert_eq!((c.near_smooth_predicted, c.false_positives), (0, 0));
+}

@@ -79,7 +79,9 @@ pub struct TrainConfig {
     /// Steps between checkpoints.
     pub checkpoint_every: usize,
     /// Start from this model's weights (fine-tuning) instead of a fresh initialisation; the
-    /// architecture is the model's, and its backbone must be this run's.
+    /// layer shapes (widths, PCA alignment) are the model's, and its backbone must be this
+    /// run's; the voxel and the neighbour counts are `model`'s (`sfcnet train` fills them from
+    /// the file unless given).
     #[serde(default)]
     pub init: Option<PathBuf>,
 }
@@ -429,7 +431,18 @@ pub fn train(
                         cfg.model.backbone
                     )));
                 }
-                cfg.model = ModelConfig { displacement: true, ..meta.config };
+                // Shapes come from the file; the neighbourhoods (which shape no parameter) are
+                // the run's, so a model can be fine-tuned at a finer voxel or another k.
+                let m = cfg.model;
+                cfg.model = ModelConfig {
+                    displacement: true,
+                    voxel: m.voxel,
+                    k: m.k,
+                    k_ctx: m.k_ctx,
+                    k_patch: m.k_patch,
+                    k_query: m.k_query,
+                    ..meta.config
+                };
                 Some(net)
             }
             None => None,

@@ -90,6 +90,13 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         print!("{}", report.distance_table());
         println!("\nwhere PtF comes from (×1e-2):");
         print!("{}", report.ptf_parts_table());
+        let smooth = report.smooth_table();
+        if !smooth.is_empty() {
+            println!(
+                "\nfalse positives on curves marked not sharp (fillet boundaries, bends under the sharpness angle):"
+            );
+            print!("{smooth}");
+        }
     }
     if !report.extraction.is_empty() {
         println!("\nprimitives (RANSAC lines and circles) matched to the true curves, Hausdorff ≤ {}:", a.match_tol);

@@ -79,6 +79,24 @@ pub struct TrainArgs {
     /// Tensor backend (flex; ndarray when built with --features ndarray).
     #[arg(long, default_value = "flex")]
     backend: String,
+    /// Architecture: side of the canonical-density voxel (normalised units; default 0.06).
+    #[arg(long)]
+    voxel: Option<f32>,
+    /// Architecture: neighbours of the EdgeConv graph (default 16).
+    #[arg(long)]
+    k: Option<usize>,
+    /// Architecture: subsample points each original point is answered from (default 8).
+    #[arg(long)]
+    k_query: Option<usize>,
+    /// Architecture: neighbours of the DGCNN context max (default 32).
+    #[arg(long)]
+    k_ctx: Option<usize>,
+    /// Architecture: channels per EdgeConv layer / PointNet layer (default 64).
+    #[arg(long)]
+    channels: Option<usize>,
+    /// Architecture: channels of the query layer, the heads' input (default 128).
+    #[arg(long)]
+    query_width: Option<usize>,
 }
 
 pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
@@ -88,6 +106,20 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     };
     let mut model = ModelConfig::new(backbone);
     model.pca_align = a.pca_align;
+    // Architecture options override the backbone's defaults, or the --init model's own
+    // neighbourhoods (its layer shapes always win).
+    if let Some(p) = &a.init {
+        let cpu = device("flex").map_err(|e| e.to_string())?;
+        let (_, meta) = sfcnet::learned::file::load(p, &cpu).map_err(|e| format!("--init: {e}"))?;
+        model = meta.config;
+    }
+    model.voxel = a.voxel.unwrap_or(model.voxel);
+    model.k = a.k.unwrap_or(model.k);
+    model.k_query = a.k_query.unwrap_or(model.k_query);
+    model.k_ctx = a.k_ctx.unwrap_or(model.k_ctx);
+    model.widths.channels = a.channels.unwrap_or(model.widths.channels);
+    model.widths.query = a.query_width.unwrap_or(model.widths.query);
+    model.validate().map_err(|e| e.to_string())?;
     let mut cfg = TrainConfig::new(model);
     cfg.epochs = a.epochs;
     cfg.schedule.phase1_epochs = a.phase1_epochs;
