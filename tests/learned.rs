@@ -395,3 +395,35 @@ fn backends_agree_on_the_embedded_model() {
     let worst = raw[0].logits.iter().zip(&raw[1].logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "flex and ndarray logits differ by {worst}");
 }
+
+#[test]
+fn gather_max_gradient_goes_to_the_first_maximal_neighbour() {
+    // d/db of Σ w ⊙ gather_max(b): each row's weight lands on the neighbour holding the
+    // channel's maximum (the first one among equal values), summed over rows.
+    for dev in backends() {
+        let ad = dev.clone().autodiff();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (m, c, k) = (40, 6, 4);
+        // Values on a coarse grid, so that ties occur.
+        let b: Vec<f32> = (0..m * c).map(|_| rng.random_range(0..6) as f32).collect();
+        let idx: Vec<u32> = (0..m * k).map(|_| rng.random_range(0..m as u32)).collect();
+        let w: Vec<f32> = (0..m * c).map(|_| rng.random::<f32>()).collect();
+        let bt = Tensor::<2>::from_data(TensorData::new(b.clone(), [m, c]), &ad).require_grad();
+        let wt = Tensor::<2>::from_data(TensorData::new(w.clone(), [m, c]), &ad);
+        let out = gather_max(bt.clone(), index_tensor(&idx, &ad), k);
+        let grads = (out * wt).sum().backward();
+        let got = bt.grad(&grads).unwrap().into_data().try_to_vec::<f32>().unwrap();
+        let mut want = vec![0f32; m * c];
+        for i in 0..m {
+            for ch in 0..c {
+                let row = &idx[i * k..(i + 1) * k];
+                let best = row.iter().map(|&j| b[j as usize * c + ch]).fold(f32::NEG_INFINITY, f32::max);
+                let first = row.iter().find(|&&j| b[j as usize * c + ch] == best).unwrap();
+                want[*first as usize * c + ch] += w[i * c + ch];
+            }
+        }
+        for (g, e) in got.iter().zip(&want) {
+            assert!((g - e).abs() < 1e-5, "gradient {g} vs {e}");
+        }
+    }
+}

@@ -61,10 +61,63 @@ impl Dense {
 
 /// Max over each row's `k` graph neighbours of `b` (`[m, c]`), for `idx` holding `rows · k`
 /// indices into `b`.
+///
+/// The argmax is found on the host, outside the autodiff graph, and the result is one
+/// `gather` of `b` at those positions: the values are exactly the maxima and the gradient goes
+/// to the (first) maximal neighbour, as the max's would. The obvious `select` +
+/// `reshape([rows, k, c])` + `max_dim(1)` builds an `rows · k × c` tensor and reduces its
+/// middle dimension, which burn's flex backend does element by element: that reduction was
+/// more than half of inference time, and the gather is about 4× faster forward and backward
+/// (`sfcnet bench`, "max over k=16 neighbours" rows). Without autodiff (inference) the host
+/// maxima are returned directly.
 pub fn gather_max(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
     let [_, c] = b.dims();
-    let rows = idx.dims()[0] / k;
+    let rows = idx.dims()[0] / k.max(1);
+    if rows == 0 || c == 0 {
+        return b.slice([0..0, 0..c]);
+    }
+    let device = b.device();
+    // `convert` fixes the element type, so `to_vec` cannot fail.
+    let idx: Vec<i64> = idx.into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
+    let host: Vec<f32> = b.clone().detach().into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
+    let (val, arg) = argmax_rows(&host, &idx, c, k);
+    if b.is_require_grad() {
+        b.gather(0, Tensor::<2, Int>::from_data(TensorData::new(arg, [rows, c]), &device))
+    } else {
+        // Nothing to differentiate (inference): the host maxima are the answer.
+        Tensor::from_data(TensorData::new(val, [rows, c]), &device)
+    }
+}
+
+/// [`gather_max`] written the obvious way (`select`, reshape to `[rows, k, c]`, `max_dim(1)`):
+/// the same values, kept as the benchmark's baseline.
+pub fn gather_max_reduce(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
+    let [_, c] = b.dims();
+    let rows = idx.dims()[0] / k.max(1);
     b.select(0, idx).reshape([rows, k, c]).max_dim(1).reshape([rows, c])
+}
+
+/// For every row of `idx` (`k` indices into the rows of the `[_, c]` matrix `b`) and every
+/// channel, the largest value and the index of the first neighbour holding it.
+fn argmax_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> (Vec<f32>, Vec<i64>) {
+    use rayon::prelude::*;
+    let rows = idx.len() / k;
+    let (mut val, mut arg) = (vec![0f32; rows * c], vec![0i64; rows * c]);
+    val.par_chunks_mut(c).zip(arg.par_chunks_mut(c)).zip(idx.par_chunks(k)).for_each(|((v, a), nb)| {
+        let first = nb[0];
+        a.fill(first);
+        v.copy_from_slice(&b[first as usize * c..(first as usize + 1) * c]);
+        for &j in &nb[1..] {
+            let src = &b[j as usize * c..(j as usize + 1) * c];
+            for ch in 0..c {
+                if src[ch] > v[ch] {
+                    v[ch] = src[ch];
+                    a[ch] = j;
+                }
+            }
+        }
+    });
+    (val, arg)
 }
 
 /// One factorised EdgeConv layer (see the module documentation).

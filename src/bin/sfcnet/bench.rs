@@ -159,7 +159,7 @@ fn edgeconv_rows(repeat: usize) -> Vec<Row> {
     let idx = NeighborIndex::new(&pts).expect("bench index").knn_all(k).expect("bench knn").indices;
     let f: Vec<f32> = (0..m * c).map(|_| rng.random::<f32>() - 0.5).collect();
     let layer = EdgeConv::new(c, c, &mut rng, &dev);
-    let feat = burn::tensor::Tensor::<2>::from_data(burn::tensor::TensorData::new(f, [m, c]), &dev);
+    let feat = burn::tensor::Tensor::<2>::from_data(burn::tensor::TensorData::new(f.clone(), [m, c]), &dev);
     let mut rows = Vec::new();
     for (name, naive) in [
         ("EdgeConv 64→64, k=16: factorised (A_i + max_j B_j)", false),
@@ -176,6 +176,30 @@ fn edgeconv_rows(repeat: usize) -> Vec<Row> {
             let _ = sfcnet::learned::input::to_vec(y).expect("bench readback");
         });
         rows.push(Row { what: name.into(), n: m, median_ms: t, extra_mib: mem });
+    }
+    // The max over graph neighbours alone, forward and with its backward pass.
+    use sfcnet::learned::network::{gather_max, gather_max_reduce};
+    let ad = dev.clone().autodiff();
+    type Gm = fn(burn::tensor::Tensor<2>, burn::tensor::Tensor<1, burn::tensor::Int>, usize) -> burn::tensor::Tensor<2>;
+    let ways: [(&str, Gm); 2] =
+        [("host max, gather for the gradient", gather_max), ("select + max_dim (baseline)", gather_max_reduce)];
+    for (backward, d) in [(false, &dev), (true, &ad)] {
+        for (name, gm) in ways {
+            let (t, mem) = time(repeat, || {
+                let b = burn::tensor::Tensor::<2>::from_data(burn::tensor::TensorData::new(f.clone(), [m, c]), d);
+                let b = if backward { b.require_grad() } else { b };
+                let y = gm(b.clone(), index_tensor(&idx, d), k);
+                if backward {
+                    let g = y.sum().backward();
+                    let _ = b.grad(&g).map(|g| g.into_data());
+                } else {
+                    let _ = y.into_data();
+                }
+            });
+            let what =
+                format!("max over k=16 neighbours, 64 channels{}: {name}", if backward { ", + backward" } else { "" });
+            rows.push(Row { what, n: m, median_ms: t, extra_mib: mem });
+        }
     }
     rows
 }
