@@ -155,9 +155,10 @@ impl ModelConfig {
     }
 }
 
-/// Default canonical voxel side: about 1.5× the point spacing of a 10k-point training cloud, so
-/// that a training cloud keeps most voxels occupied (see `docs/learned-design.md`).
-pub const DEFAULT_VOXEL: f32 = 0.06;
+/// Default canonical voxel side: about the point spacing of a 10k-point training cloud. Finer
+/// than the first models' 0.06, which placed creases less precisely at the band's border; 0.035
+/// gained nothing more and cost more (the ablation is in `docs/learned-design.md`).
+pub const DEFAULT_VOXEL: f32 = 0.045;
 
 /// Default number of subsample points per tile (before the halo).
 pub const DEFAULT_TILE_POINTS: usize = 60_000;

@@ -79,7 +79,11 @@ pub struct TrainArgs {
     /// Tensor backend (flex; ndarray when built with --features ndarray).
     #[arg(long, default_value = "flex")]
     backend: String,
-    /// Architecture: side of the canonical-density voxel (normalised units; default 0.06).
+    /// Points sampled per training cloud, drawn uniformly between MIN and MAX (default 10000
+    /// 20000); denser clouds teach the network the fully occupied subsample of dense scans.
+    #[arg(long, num_args = 2, value_names = ["MIN", "MAX"])]
+    points: Option<Vec<usize>>,
+    /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
     #[arg(long)]
     voxel: Option<f32>,
     /// Architecture: neighbours of the EdgeConv graph (default 16).
@@ -134,6 +138,12 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.displacement = !a.no_displacement;
     cfg.init = a.init.clone();
     cfg.disp_band = a.disp_band;
+    if let Some(p) = &a.points {
+        if p[0] == 0 || p[0] > p[1] {
+            return Err(format!("--points {} {}: need 0 < MIN <= MAX", p[0], p[1]));
+        }
+        cfg.points = (p[0], p[1]);
+    }
     let dev = device(&a.backend).map_err(|e| e.to_string())?;
     let pb = sfcnet::progress::bar(0, "training", quiet);
     let started = std::time::Instant::now();
