@@ -287,6 +287,23 @@ fn render_draws_sharp_points_red() {
 }
 
 #[test]
+fn test_time_passes_refine_the_same_answer() {
+    let d = tempfile::tempdir().unwrap();
+    let labels = |passes: &str| {
+        let out = d.path().join(format!("p{passes}.ply"));
+        let st = sfcnet().args(["detect", EXAMPLE, "-q", "--passes", passes, "-o"]).arg(&out).output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
+    };
+    let (one, three) = (labels("1"), labels("3"));
+    let sharp = |v: &[f64]| v.iter().filter(|&&s| s == 1.0).count();
+    assert!(sharp(&three) > 100 && sharp(&three) < three.len() / 2, "{}", sharp(&three));
+    // An average over shifted grids changes only uncertain points, near the label boundary.
+    let differ = one.iter().zip(&three).filter(|(a, b)| a != b).count();
+    assert!(differ > 0 && differ * 20 < one.len(), "{differ} of {} labels changed", one.len());
+}
+
+#[test]
 fn learned_model_errors_name_the_problem() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o.ply");
@@ -305,6 +322,10 @@ fn learned_model_errors_name_the_problem() {
     assert!(e.contains("threshold"), "{e}");
     let e = run(&["--backend", "cuda"]);
     assert!(e.contains("unknown backend"), "{e}");
+    for bad in ["0", "17"] {
+        let e = run(&["--passes", bad]);
+        assert!(e.contains(&format!("passes {bad}")), "{e}");
+    }
     assert!(!out.exists(), "nothing is written on error");
 }
 
@@ -346,7 +367,7 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     let st = sfcnet()
         .args(["train", "-q", "--data", abc, "--val", abc, "--epochs", "1", "--max-models", "1", "--val-models", "1"])
         .args(arch)
-        .args(["--query-width", "24", "--out"])
+        .args(["--query-width", "24", "--points", "3000", "4000", "--out"])
         .arg(&out)
         .output()
         .unwrap();
@@ -356,6 +377,8 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     let c = meta.config;
     assert_eq!((c.voxel, c.k, c.k_query, c.k_ctx), (0.05, 12, 6, 20));
     assert_eq!((c.widths.channels, c.widths.query), (16, 24));
+    let points = &meta.training["config"]["points"];
+    assert_eq!(points, &serde_json::json!([3000, 4000]), "--points is recorded with the run");
     // Fine-tuning keeps the file's layer shapes and neighbourhoods unless told otherwise.
     let tuned = d.path().join("t.sfm");
     let st = sfcnet()
@@ -370,13 +393,23 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     let (_, meta) = sfcnet::learned::file::load(&tuned, &dev).unwrap();
     assert_eq!((meta.config.voxel, meta.config.k_query, meta.config.widths), (0.05, 10, c.widths));
     // Out-of-range values are refused before any work, naming the option's field.
-    for (flag, value, name) in [("--voxel", "0", "voxel"), ("--k", "0", "k = 0"), ("--channels", "1", "channels")] {
+    let bad: [(&[&str], &str); 5] = [
+        (&["--voxel", "0"], "voxel"),
+        (&["--k", "0"], "k = 0"),
+        (&["--channels", "1"], "channels"),
+        (&["--points", "5000", "3000"], "--points 5000 3000"),
+        (&["--points", "0", "10"], "--points 0 10"),
+    ];
+    for (opt, name) in bad {
         let st = sfcnet()
-            .args(["train", "-q", "--data", abc, "--val", abc, flag, value, "--out"])
+            .args(["train", "-q", "--data", abc, "--val", abc])
+            .args(opt)
+            .arg("--out")
             .arg(d.path().join("bad.sfm"))
             .output()
             .unwrap();
         let err = String::from_utf8_lossy(&st.stderr);
-        assert!(!st.status.success() && err.contains(name), "{flag} {value}: {err}");
+        assert!(!st.status.success() && err.contains(name), "{opt:?}: {err}");
     }
+    assert!(!d.path().join("bad.sfm").exists(), "a refused run wrote a model");
 }

@@ -6,7 +6,7 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sfcnet::learned::file::{self, ModelMeta};
-use sfcnet::learned::input::{index_tensor, infer, positions_tensor};
+use sfcnet::learned::input::{index_tensor, infer, infer_pass, positions_tensor};
 use sfcnet::learned::network::{EdgeConv, gather_max};
 use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, SfcNet, device};
 
@@ -86,6 +86,27 @@ fn meta(cfg: ModelConfig) -> ModelMeta {
 }
 
 #[test]
+fn several_passes_average_the_single_passes() {
+    let dev = backends().remove(0);
+    let cfg = ModelConfig::new(Backbone::Dgcnn);
+    let net = SfcNet::new(false, &cfg.widths, 9, &dev);
+    let pts = box_cloud(4000, 2);
+    let single: Vec<_> = (0..3).map(|p| infer_pass(&net, &cfg, &pts, usize::MAX, p, &dev).unwrap()).collect();
+    let mean = infer(&net, &cfg, &pts, usize::MAX, 3, &dev).unwrap();
+    assert_eq!(infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap(), single[0], "one pass is pass 0");
+    assert_ne!(single[0].logits, single[1].logits, "pass 1 saw the same subsample");
+    for i in 0..pts.len() {
+        let l = single.iter().map(|s| s.logits[i]).sum::<f32>() / 3.0;
+        assert!((mean.logits[i] - l).abs() < 1e-5, "point {i}: {} vs {l}", mean.logits[i]);
+        for c in 0..3 {
+            let d = single.iter().map(|s| s.displacement[i][c]).sum::<f32>() / 3.0;
+            assert!((mean.displacement[i][c] - d).abs() < 1e-6, "point {i}");
+        }
+    }
+    assert!(infer(&net, &cfg, &pts, usize::MAX, 0, &dev).is_err(), "zero passes");
+}
+
+#[test]
 fn tiling_does_not_change_any_answer() {
     for (backbone, dev) in
         [Backbone::Dgcnn, Backbone::PcpNet].into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d)))
@@ -93,8 +114,8 @@ fn tiling_does_not_change_any_answer() {
         let cfg = ModelConfig::new(backbone);
         let net = SfcNet::new(backbone == Backbone::PcpNet, &cfg.widths, 5, &dev);
         let pts = box_cloud(6000, 1);
-        let whole = infer(&net, &cfg, &pts, usize::MAX, &dev).unwrap();
-        let tiled = infer(&net, &cfg, &pts, 150, &dev).unwrap();
+        let whole = infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap();
+        let tiled = infer(&net, &cfg, &pts, 150, 1, &dev).unwrap();
         assert_eq!(whole.tiles, 1);
         assert!(tiled.tiles > 8, "{} tiles", tiled.tiles);
         let worst = whole.logits.iter().zip(&tiled.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
@@ -123,8 +144,8 @@ fn model_file_on(dev: Device) {
     let (back, m) = file::from_bytes(&bytes, "test.sfm", &dev).unwrap();
     assert_eq!(m.config, cfg);
     let pts = box_cloud(3000, 2);
-    let a = infer(&net, &cfg, &pts, usize::MAX, &dev).unwrap();
-    let b = infer(&back, &cfg, &pts, usize::MAX, &dev).unwrap();
+    let a = infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap();
+    let b = infer(&back, &cfg, &pts, usize::MAX, 1, &dev).unwrap();
     assert_eq!(a, b);
 
     let err = |b: &[u8]| file::from_bytes(b, "test.sfm", &dev).expect_err("must fail").to_string();
@@ -158,7 +179,7 @@ fn same_seed_same_network() {
     let dev = Device::flex();
     let cfg = ModelConfig::new(Backbone::Dgcnn);
     let pts = box_cloud(2000, 3);
-    let run = |seed| infer(&SfcNet::new(false, &cfg.widths, seed, &dev), &cfg, &pts, usize::MAX, &dev).unwrap();
+    let run = |seed| infer(&SfcNet::new(false, &cfg.widths, seed, &dev), &cfg, &pts, usize::MAX, 1, &dev).unwrap();
     let (a, b, c) = (run(7), run(7), run(8));
     assert!(a == b, "same seed, different networks");
     assert!(a != c, "different seeds, same network");
@@ -194,7 +215,7 @@ fn short_run(
 ) -> sfcnet::learned::input::RawOutput {
     short_run_with(dir, stop_after, resume, dev, |_| {}).unwrap();
     let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), dev).unwrap();
-    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, dev).unwrap()
+    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, 1, dev).unwrap()
 }
 
 /// The short run on the fixtures with `tweak` applied to its configuration.
@@ -236,7 +257,7 @@ fn a_model_trained_without_displacement_moves_no_point() {
     assert!(raw.displacement.iter().all(|d| *d == [0.0; 3]));
     // The same weights with the flag set do move points: the zeros come from the flag.
     let cfg = ModelConfig { displacement: true, ..det.meta().config };
-    let moved = infer(det.net(), &cfg, &pts, usize::MAX, &dev).unwrap();
+    let moved = infer(det.net(), &cfg, &pts, usize::MAX, 1, &dev).unwrap();
     assert!(moved.displacement.iter().any(|d| d.iter().any(|c| c.abs() > 1e-6)));
 }
 
@@ -248,7 +269,7 @@ fn fine_tuning_starts_from_the_given_model() {
     let init = base.path().join("m.sfm");
     let (net0, meta0) = file::load(&init, &dev).unwrap();
     let pts = box_cloud(3000, 4);
-    let before = infer(&net0, &meta0.config, &pts, usize::MAX, &dev).unwrap();
+    let before = infer(&net0, &meta0.config, &pts, usize::MAX, 1, &dev).unwrap();
     // A negligible learning rate: the fine-tuned network answers like the one it started from
     // (a fresh network from another seed would not).
     let tuned = tempfile::tempdir().unwrap();
@@ -261,7 +282,7 @@ fn fine_tuning_starts_from_the_given_model() {
     })
     .unwrap();
     let (net1, meta1) = file::load(&tuned.path().join("m.sfm"), &dev).unwrap();
-    let after = infer(&net1, &meta1.config, &pts, usize::MAX, &dev).unwrap();
+    let after = infer(&net1, &meta1.config, &pts, usize::MAX, 1, &dev).unwrap();
     let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "fine-tuned network moved by {worst}");
     // The neighbourhoods are the run's (no parameter depends on them), the layer shapes the

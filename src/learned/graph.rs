@@ -21,13 +21,26 @@ use crate::neighbors::NeighborIndex;
 /// # Errors
 /// A non-positive voxel side.
 pub fn voxel_subsample(points: &[[f32; 3]], voxel: f32) -> Result<Vec<usize>, LearnedError> {
+    voxel_subsample_pass(points, voxel, 0)
+}
+
+/// The subsample of test-time pass `pass`: pass 0 is [`voxel_subsample`]; pass `p > 0` shifts
+/// the grid by a fraction of a voxel (the additive recurrence of the R3 low-discrepancy sequence,
+/// so any number of passes spreads its offsets evenly) and salts the representative hash, so
+/// each pass sees another, equally valid subsample of the same surface.
+///
+/// # Errors
+/// A non-positive voxel side.
+pub fn voxel_subsample_pass(points: &[[f32; 3]], voxel: f32, pass: u32) -> Result<Vec<usize>, LearnedError> {
     if !(voxel.is_finite() && voxel > 0.0) {
         return Err(LearnedError::Config(format!("voxel side {voxel} must be positive")));
     }
+    let offset = grid_offset(pass);
+    let salt = if pass == 0 { 0 } else { mix64(pass as u64) };
     let mut best: HashMap<[i32; 3], (u64, usize)> = HashMap::with_capacity(points.len() / 2 + 1);
     for (i, p) in points.iter().enumerate() {
-        let key = p.map(|c| (c / voxel).floor() as i32);
-        let h = point_hash(p);
+        let key = [0, 1, 2].map(|a| (p[a] / voxel + offset[a]).floor() as i32);
+        let h = if pass == 0 { point_hash(p) } else { mix64(point_hash(p) ^ salt) };
         best.entry(key)
             .and_modify(|e| {
                 if (h, i) < *e {
@@ -41,10 +54,22 @@ pub fn voxel_subsample(points: &[[f32; 3]], voxel: f32) -> Result<Vec<usize>, Le
     Ok(out)
 }
 
+/// Grid offset of pass `pass`, in voxels: `frac(pass · α)` per axis with α = 1/φ₃, 1/φ₃², 1/φ₃³
+/// (φ₃ the plastic number), zero for pass 0.
+fn grid_offset(pass: u32) -> [f32; 3] {
+    const ALPHA: [f64; 3] = [0.819_172_513_396_164_4, 0.671_043_606_703_789_2, 0.549_700_477_901_970_5];
+    ALPHA.map(|a| (pass as f64 * a).fract() as f32)
+}
+
 /// A 64-bit mix (splitmix64 finaliser) of a point's coordinate bits.
 fn point_hash(p: &[f32; 3]) -> u64 {
     let mut x = (p[0].to_bits() as u64) ^ ((p[1].to_bits() as u64) << 21) ^ ((p[2].to_bits() as u64) << 42);
     x ^= (p[2].to_bits() as u64) >> 22;
+    mix64(x)
+}
+
+/// The splitmix64 finaliser.
+fn mix64(mut x: u64) -> u64 {
     x = (x ^ (x >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
     x = (x ^ (x >> 27)).wrapping_mul(0x94d049bb133111eb);
     x ^ (x >> 31)
@@ -168,6 +193,33 @@ mod tests {
         a.sort();
         b.sort();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn a_later_pass_takes_one_point_per_shifted_voxel() {
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let pts: Vec<[f32; 3]> = (0..3000).map(|_| [next(), next(), next() * 0.2]).collect();
+        assert_eq!(voxel_subsample_pass(&pts, 0.1, 0).unwrap(), voxel_subsample(&pts, 0.1).unwrap());
+        for pass in 1..4u32 {
+            let off = grid_offset(pass);
+            assert!(off.iter().all(|o| (0.0..1.0).contains(o) && *o > 0.0), "{off:?}");
+            let key = |p: &[f32; 3]| [0, 1, 2].map(|a| (p[a] / 0.1 + off[a]).floor() as i32);
+            let sub = voxel_subsample_pass(&pts, 0.1, pass).unwrap();
+            // Brute force: one representative per distinct shifted voxel.
+            let mut all: Vec<[i32; 3]> = pts.iter().map(key).collect();
+            all.sort();
+            all.dedup();
+            let mut got: Vec<[i32; 3]> = sub.iter().map(|&i| key(&pts[i])).collect();
+            got.sort();
+            assert_eq!(got, all, "pass {pass}");
+            assert_ne!(sub, voxel_subsample(&pts, 0.1).unwrap(), "pass {pass} repeats pass 0");
+        }
     }
 
     #[test]

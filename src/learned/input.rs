@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use nalgebra::{Matrix3, Vector3};
 
-use super::graph::{Graph, expand, tiles, voxel_subsample};
+use super::graph::{Graph, expand, tiles, voxel_subsample_pass};
 use super::network::{NetTensors, SfcNet};
 use super::{Backbone, LearnedError, ModelConfig};
 use crate::neighbors::NeighborIndex;
@@ -41,13 +41,26 @@ pub fn subsample_input(
     points: &[[f32; 3]],
     cfg: &ModelConfig,
 ) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+    subsample_input_pass(points, cfg, 0)
+}
+
+/// As [`subsample_input`] on the subsample of test-time pass `pass`
+/// (see [`super::graph::voxel_subsample_pass`]).
+///
+/// # Errors
+/// As [`subsample_input`].
+pub fn subsample_input_pass(
+    points: &[[f32; 3]],
+    cfg: &ModelConfig,
+    pass: u32,
+) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
     if points.is_empty() {
         return Err(LearnedError::Empty);
     }
     if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
         return Err(LearnedError::NonFinite(i));
     }
-    let picked = voxel_subsample(points, cfg.voxel)?;
+    let picked = voxel_subsample_pass(points, cfg.voxel, pass)?;
     let inv = 1.0 / cfg.voxel;
     let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
     let index = NeighborIndex::new(&sub)?;
@@ -194,19 +207,59 @@ pub fn to_vec(t: Tensor<2>) -> Result<Vec<f32>, LearnedError> {
     t.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))
 }
 
-/// Runs `net` on `points` (normalised frame): descriptors tile by tile (at most `tile_points`
-/// subsample points per tile before the halo), then the query layer and heads chunk by chunk.
+/// Runs `net` on `points` (normalised frame) `passes` times, each on another subsample (see
+/// [`super::graph::voxel_subsample_pass`]), and averages the logits and displacements: a
+/// test-time ensemble that trades time (`passes`×) for less dependence on which points
+/// represent each voxel. One pass is the plain network.
 ///
 /// # Errors
-/// Empty or non-finite input, or a backend failure.
+/// Empty or non-finite input, zero passes, or a backend failure.
 pub fn infer(
     net: &SfcNet,
     cfg: &ModelConfig,
     points: &[[f32; 3]],
     tile_points: usize,
+    passes: usize,
     device: &Device,
 ) -> Result<RawOutput, LearnedError> {
-    let (input, index) = subsample_input(points, cfg)?;
+    if passes == 0 {
+        return Err(LearnedError::Config("at least one test-time pass is needed".into()));
+    }
+    let mut out = infer_pass(net, cfg, points, tile_points, 0, device)?;
+    for pass in 1..passes {
+        let more = infer_pass(net, cfg, points, tile_points, pass as u32, device)?;
+        for (a, b) in out.logits.iter_mut().zip(&more.logits) {
+            *a += b;
+        }
+        for (a, b) in out.displacement.iter_mut().zip(&more.displacement) {
+            for c in 0..3 {
+                a[c] += b[c];
+            }
+        }
+        out.tiles += more.tiles;
+    }
+    if passes > 1 {
+        let inv = 1.0 / passes as f32;
+        out.logits.iter_mut().for_each(|l| *l *= inv);
+        out.displacement.iter_mut().for_each(|d| *d = d.map(|c| c * inv));
+    }
+    Ok(out)
+}
+
+/// One pass of [`infer`]: descriptors tile by tile (at most `tile_points` subsample points per
+/// tile before the halo), then the query layer and heads chunk by chunk.
+///
+/// # Errors
+/// As [`infer`].
+pub fn infer_pass(
+    net: &SfcNet,
+    cfg: &ModelConfig,
+    points: &[[f32; 3]],
+    tile_points: usize,
+    pass: u32,
+    device: &Device,
+) -> Result<RawOutput, LearnedError> {
+    let (input, index) = subsample_input_pass(points, cfg, pass)?;
     let m = input.sub.len();
     let width = net.query_width();
     let mut bvals = vec![0f32; m * width];

@@ -160,6 +160,9 @@ impl ModelConfig {
 /// gained nothing more and cost more (the ablation is in `docs/learned-design.md`).
 pub const DEFAULT_VOXEL: f32 = 0.045;
 
+/// Most test-time passes [`LearnedDetector::with_passes`] accepts (more only costs time).
+pub const MAX_PASSES: usize = 16;
+
 /// Default number of subsample points per tile (before the halo).
 pub const DEFAULT_TILE_POINTS: usize = 60_000;
 
@@ -195,13 +198,14 @@ pub struct LearnedDetector {
     device: Device,
     threshold: f32,
     tile_points: usize,
+    passes: usize,
 }
 
 impl LearnedDetector {
     /// Wraps a network.
     pub fn new(net: SfcNet, meta: ModelMeta, device: Device) -> LearnedDetector {
         let threshold = meta.threshold;
-        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS }
+        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1 }
     }
 
     /// The model embedded in the library, on the default (flex) device.
@@ -254,6 +258,19 @@ impl LearnedDetector {
         self
     }
 
+    /// Sets the number of test-time passes, each on a shifted voxel grid, whose outputs are
+    /// averaged (1, the default, is the plain network; `n` passes cost `n`× the time).
+    ///
+    /// # Errors
+    /// Zero passes, or more than [`MAX_PASSES`].
+    pub fn with_passes(mut self, n: usize) -> Result<LearnedDetector, LearnedError> {
+        if n == 0 || n > MAX_PASSES {
+            return Err(LearnedError::Config(format!("passes {n} must lie in 1..={MAX_PASSES}")));
+        }
+        self.passes = n;
+        Ok(self)
+    }
+
     /// The model's metadata.
     pub fn meta(&self) -> &ModelMeta {
         &self.meta
@@ -269,7 +286,7 @@ impl LearnedDetector {
     /// # Errors
     /// As [`input::infer`].
     pub fn raw(&self, points: &[[f32; 3]]) -> Result<input::RawOutput, LearnedError> {
-        input::infer(&self.net, &self.meta.config, points, self.tile_points, &self.device)
+        input::infer(&self.net, &self.meta.config, points, self.tile_points, self.passes, &self.device)
     }
 }
 

@@ -61,6 +61,10 @@ pub(crate) struct ModelArgs {
     /// Tensor backend of the learned method (flex; ndarray in builds with that feature).
     #[arg(long, default_value = "flex")]
     backend: String,
+    /// Test-time passes of the learned method, each on a shifted voxel grid, averaged
+    /// (1: the plain network; N passes take N times as long).
+    #[arg(long, default_value_t = 1)]
+    passes: usize,
     /// The CGAL VCM harness for --method vcm (built from benches/cgal_vcm).
     #[arg(long)]
     vcm_bin: Option<PathBuf>,
@@ -156,6 +160,7 @@ impl Method {
                     Some(p) => LearnedDetector::from_file(p, dev),
                     None => LearnedDetector::embedded_on(dev),
                 }
+                .and_then(|d| d.with_passes(model.passes))
                 .map_err(|e| e.to_string())?;
                 match threshold {
                     Some(t) => {
