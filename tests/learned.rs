@@ -332,6 +332,22 @@ fn resume_on(dev: &Device) {
     assert_eq!(csv.lines().count(), 3, "{csv}");
 }
 
+#[test]
+fn grid_jitter_is_seeded_and_changes_the_training() {
+    let dev = backends().remove(0);
+    let run = |jitter: bool| {
+        let d = tempfile::tempdir().unwrap();
+        short_run_with(d.path(), None, false, &dev, |c| c.grid_jitter = jitter).unwrap();
+        let (_, best) = file::load(&d.path().join("m.sfm"), &dev).unwrap();
+        assert_eq!(best.training["config"]["grid_jitter"], serde_json::json!(jitter));
+        let (net, meta) = file::load(&d.path().join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
+        infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, 1, &dev).unwrap().logits
+    };
+    let (a, b, plain) = (run(true), run(true), run(false));
+    assert_eq!(a, b, "the same seed gives the same jittered run");
+    assert_ne!(a, plain, "jitter did not change the subsamples trained on");
+}
+
 /// A noisy box `[-1,1]×[-0.8,0.8]×[-0.6,0.6]` (noise U(±0.01)) and each point's distance to the
 /// nearest box edge, by hand.
 fn noisy_box(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<f32>) {

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::file::{self, ModelMeta};
 use super::graph::Graph;
-use super::input::{positions_tensor, subsample_input};
+use super::input::{positions_tensor, subsample_input_pass};
 use super::loss::{Schedule, bce_with_logits, masked_mse};
 use super::network::SfcNet;
 use super::{LearnedDetector, LearnedError, ModelConfig, detection_of};
@@ -84,6 +84,12 @@ pub struct TrainConfig {
     /// the file unless given).
     #[serde(default)]
     pub init: Option<PathBuf>,
+    /// Each step runs on the subsample of a random test-time pass (shifted voxel grid, salted
+    /// representatives; see [`super::graph::voxel_subsample_pass`]) instead of the fixed grid, so
+    /// the network does not learn one grid's alignment. Files written before the field existed
+    /// have `false`.
+    #[serde(default)]
+    pub grid_jitter: bool,
 }
 
 impl TrainConfig {
@@ -108,6 +114,7 @@ impl TrainConfig {
             disp_band: 1.0,
             checkpoint_every: 200,
             init: None,
+            grid_jitter: false,
         }
     }
 
@@ -255,7 +262,8 @@ fn step_loss(
     device: &Device,
 ) -> Result<(Tensor<1>, f64, f64), LearnedError> {
     let mc = &cfg.model;
-    let (mut input, _) = subsample_input(pts, mc)?;
+    let pass = if cfg.grid_jitter { ChaCha8Rng::seed_from_u64(seed ^ 0x671d).random_range(0..4096u32) } else { 0 };
+    let (mut input, _) = subsample_input_pass(pts, mc, pass)?;
     let mut keep_pts: Vec<usize> = (0..pts.len()).collect();
     let mut weight: Vec<f32> = vec![1.0; pts.len()];
     if input.sub.len() > cfg.crop {
@@ -269,7 +277,7 @@ fn step_loss(
         let d2 = |p: &[f32; 3]| (p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2);
         keep_pts = (0..pts.len()).filter(|&i| d2(&pts[i]) <= r * r).collect();
         let cropped: Vec<[f32; 3]> = keep_pts.iter().map(|&i| pts[i]).collect();
-        input = subsample_input(&cropped, mc)?.0;
+        input = subsample_input_pass(&cropped, mc, pass)?.0;
         weight = keep_pts.iter().map(|&i| if d2(&pts[i]) <= (0.85 * r).powi(2) { 1.0 } else { 0.0 }).collect();
     }
     let inv = 1.0 / mc.voxel;

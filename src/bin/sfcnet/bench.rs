@@ -97,6 +97,17 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         });
         pb.inc(1);
     }
+    // The accuracy setting (README, Table 2): four test-time passes at 10k points.
+    let four = learned_detector()?.with_passes(4).map_err(|e| e.to_string())?;
+    let (t, m) = time(repeat, || {
+        sfcnet::detect::detect_cloud(&clouds[0], &four).expect("bench learned, 4 passes");
+    });
+    rows.push(Row {
+        what: "learned detector, embedded model, --passes 4".into(),
+        n: sizes[0],
+        median_ms: t,
+        extra_mib: m,
+    });
     rows.extend(edgeconv_rows(repeat));
     rows.push(training_row(repeat)?);
     let mut vcm_10k = None;

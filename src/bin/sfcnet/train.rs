@@ -83,6 +83,10 @@ pub struct TrainArgs {
     /// 20000); denser clouds teach the network the fully occupied subsample of dense scans.
     #[arg(long, num_args = 2, value_names = ["MIN", "MAX"])]
     points: Option<Vec<usize>>,
+    /// Train each step on a randomly shifted voxel grid (as `--passes` uses at inference)
+    /// instead of the fixed one.
+    #[arg(long)]
+    grid_jitter: bool,
     /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
     #[arg(long)]
     voxel: Option<f32>,
@@ -138,6 +142,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.displacement = !a.no_displacement;
     cfg.init = a.init.clone();
     cfg.disp_band = a.disp_band;
+    cfg.grid_jitter = a.grid_jitter;
     if let Some(p) = &a.points {
         if p[0] == 0 || p[0] > p[1] {
             return Err(format!("--points {} {}: need 0 < MIN <= MAX", p[0], p[1]));
