@@ -67,6 +67,10 @@ pub struct sfcnet_params {
     /// Non-zero: points with a NaN/Inf coordinate are skipped (labelled smooth, not moved), as PCL
     /// users expect of organised clouds. Zero: such a point is an error.
     pub skip_non_finite: i32,
+    /// Test-time passes of the learned detector, averaged over shifted voxel grids (1 to 16;
+    /// 1, the default, is the plain network; N passes take N times as long). The classic
+    /// detector ignores it.
+    pub passes: u32,
 }
 
 /// The result of one detection, owned by the caller (free with `sfcnet_result_free`).
@@ -157,6 +161,7 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
             adaptive_floor: floor,
             adaptive_spread: spread,
             skip_non_finite: 1,
+            passes: 1,
         };
         // SAFETY: checked non-NULL; the caller guarantees it is writable.
         unsafe { params.write(p) };
@@ -262,7 +267,15 @@ impl Input {
             }
             m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => {
                 let det = crate::learned::LearnedDetector::embedded()
-                    .or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))?;
+                    .or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))?
+                    .with_passes(p.passes as usize)
+                    .or_else(|_| {
+                        let max = crate::learned::MAX_PASSES;
+                        fail(
+                            SFCNET_ERROR_INVALID_ARGUMENT,
+                            format!("params.passes = {} must lie in 1..={max}", p.passes),
+                        )
+                    })?;
                 if p.threshold < 0.0 {
                     Box::new(det)
                 } else {

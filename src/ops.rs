@@ -270,6 +270,13 @@ fn detection_params() -> Vec<ParamSpec> {
             default: Value::Float(-1.0),
             help: "Classic: fixed threshold on the sharpness score in [0,1], negative for the adaptive one. Learned: probability in (0,1), negative for the model's own.",
         },
+        ParamSpec {
+            name: "passes",
+            human: "Test-time passes",
+            kind: ParamType::Int { min: 1, max: crate::learned::MAX_PASSES as i64 },
+            default: Value::Int(1),
+            help: "Learned method: runs of the network on shifted voxel grids, averaged (N passes take N times as long; the classic method ignores it).",
+        },
     ]
 }
 
@@ -600,7 +607,9 @@ fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::D
         let threshold = if t < 0.0 { Threshold::default() } else { Threshold::Fixed(t as f32) };
         return Ok(Box::new(ClassicDetector::new(ClassicParams { k: int(values, "k") as usize, threshold })));
     }
-    let det = crate::learned::LearnedDetector::embedded().map_err(|e| e.to_string())?;
+    let det = crate::learned::LearnedDetector::embedded()
+        .and_then(|d| d.with_passes(int(values, "passes") as usize))
+        .map_err(|e| e.to_string())?;
     if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
 }
 

@@ -64,7 +64,12 @@ fn meshlab_layout_is_read() {
     use sfcnet::ops::Value;
     assert_eq!(
         steps[0].values,
-        vec![("method", Value::Enum("classic".into())), ("k", Value::Int(24)), ("threshold", Value::Float(0.2))]
+        vec![
+            ("method", Value::Enum("classic".into())),
+            ("k", Value::Int(24)),
+            ("threshold", Value::Float(0.2)),
+            ("passes", Value::Int(1))
+        ]
     );
 }
 

@@ -29,7 +29,7 @@ fn bad_names_types_and_ranges_are_explained() {
     assert!(e.contains("unknown operation `smooth`") && e.contains("sharp_features"), "{e}");
     let op = find("sharp_features").unwrap();
     let e = resolve(&op, &[("kk".into(), "3".into())]).unwrap_err().to_string();
-    assert!(e.contains("no parameter `kk`") && e.contains("method, k, threshold"), "{e}");
+    assert!(e.contains("no parameter `kk`") && e.contains("method, k, threshold, passes"), "{e}");
     assert!(matches!(resolve(&op, &[("k".into(), "two".into())]), Err(OpError::BadValue { .. })));
     let e = resolve(&op, &[("k".into(), "2".into())]).unwrap_err().to_string();
     assert!(e.contains("2 is outside [3, 1024]"), "{e}");
@@ -38,8 +38,15 @@ fn bad_names_types_and_ranges_are_explained() {
     let values = resolve(&op, &[("k".into(), "16".into())]).unwrap();
     assert_eq!(
         values,
-        vec![("method", Value::Enum("learned".into())), ("k", Value::Int(16)), ("threshold", Value::Float(-1.0))]
+        vec![
+            ("method", Value::Enum("learned".into())),
+            ("k", Value::Int(16)),
+            ("threshold", Value::Float(-1.0)),
+            ("passes", Value::Int(1))
+        ]
     );
+    let e = resolve(&op, &[("passes".into(), "0".into())]).unwrap_err().to_string();
+    assert!(e.contains("0 is outside [1, 16]"), "{e}");
     // A refused call writes nothing.
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("o.ply");

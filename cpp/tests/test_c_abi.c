@@ -214,6 +214,22 @@ int main(void) {
       CHECK(ns > 0 && after < 0.8 * before);          /* moved towards the edges */
       printf("test_c_abi: learned on a box: %zu/%zu edge points sharp, %zu/%zu face points; mean edge distance %.4f -> %.4f\n",
              near_s, near_n, far_s, far_n, ns ? before / ns : 0.0, ns ? after / ns : 0.0);
+      /* Two test-time passes: the same answer but for a few uncertain points. */
+      CHECK(lp.passes == 1);
+      lp.passes = 2;
+      sfcnet_result *l2 = NULL;
+      CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_OK && l2 != NULL);
+      if (l2) {
+        const uint8_t *lab2 = sfcnet_result_labels(l2);
+        size_t differ = 0;
+        for (size_t i = 0; i < M; i++) differ += lab[i] != lab2[i];
+        CHECK(differ * 20 < M);
+        sfcnet_result_free(l2);
+      }
+      lp.passes = 0;
+      CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_ERROR_INVALID_ARGUMENT && l2 == NULL);
+      CHECK(strstr(sfcnet_last_error(), "params.passes = 0") != NULL);
+      lp.passes = 1;
       sfcnet_result_free(lr);
     }
     lp.threshold = 1.5f;

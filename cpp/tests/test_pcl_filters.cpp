@@ -67,7 +67,7 @@ std::vector<int> sharpColumn(const std::string& path) {
 
 /// Runs `sfcnet detect CLI_ARGS` and the detection filter (`learned` or its defaults) on the
 /// same cloud; expects the same labels; returns the filter's sharp count.
-static std::size_t compareWithCli(const std::string& cliArgs, bool learned) {
+static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int passes = 1) {
   const std::string out = cliDetect(cliArgs);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   EXPECT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
@@ -75,6 +75,9 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned) {
   EXPECT_EQ(expected.size(), cloud->size());
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults, as a PCL user would
   if (learned) det.setMethod(SFCNET_METHOD_LEARNED);
+  EXPECT_EQ(det.getPasses(), 1);
+  det.setPasses(passes);
+  EXPECT_EQ(det.getPasses(), passes);
   det.setInputCloud(cloud);
   pcl::Indices sharp;
   det.filter(sharp);
@@ -105,6 +108,7 @@ TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
 
 TEST(SharpFeatureDetection, LearnedSameLabelsAsTheCli) {
   EXPECT_GT(compareWithCli("", true), 100u);  // the CLI's default: the embedded model
+  EXPECT_GT(compareWithCli("--passes 3", true, 3), 100u);
 }
 
 // The learned method moves sharp points (the classic one does not), so this compares positions

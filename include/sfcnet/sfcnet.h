@@ -114,6 +114,12 @@ typedef struct sfcnet_params {
    users expect of organised clouds. Zero: such a point is an error.
    */
   int32_t skip_non_finite;
+  /*
+   Test-time passes of the learned detector, averaged over shifted voxel grids (1 to 16;
+   1, the default, is the plain network; N passes take N times as long). The classic
+   detector ignores it.
+   */
+  uint32_t passes;
 } sfcnet_params;
 
 /*

@@ -37,6 +37,9 @@ class SharpFeatureConsolidation : public pcl::Filter<PointT> {
   float getThreshold() const { return params_.threshold; }
   void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
   sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
+  /// Test-time passes of the learned detector (1 to 16, default 1; N passes, N times the time).
+  void setPasses(int n) { params_.passes = static_cast<std::uint32_t>(n); }
+  int getPasses() const { return static_cast<int>(params_.passes); }
   /// Whether smooth points are part of the output.
   void setKeepSmooth(bool keep) { keep_smooth_ = keep; }
   bool getKeepSmooth() const { return keep_smooth_; }

@@ -48,6 +48,9 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   /// Detection method (SFCNET_METHOD_CLASSIC).
   void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
   sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
+  /// Test-time passes of the learned detector (1 to 16, default 1; N passes, N times the time).
+  void setPasses(int n) { params_.passes = static_cast<std::uint32_t>(n); }
+  int getPasses() const { return static_cast<int>(params_.passes); }
   /// All parameters at once.
   const sfcnet_params& getParams() const { return params_; }
   void setParams(const sfcnet_params& p) { params_ = p; }
