@@ -67,7 +67,7 @@ pub struct sfcnet_params {
     /// Non-zero: points with a NaN/Inf coordinate are skipped (labelled smooth, not moved), as PCL
     /// users expect of organised clouds. Zero: such a point is an error.
     pub skip_non_finite: i32,
-    /// Test-time passes of the learned detector, averaged over shifted voxel grids (1 to 16;
+    /// Test-time passes of the learned detector, averaged over turned views on shifted voxel grids (1 to 16;
     /// 1, the default, is the plain network; N passes take N times as long). The classic
     /// detector ignores it.
     pub passes: u32,

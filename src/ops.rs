@@ -275,7 +275,7 @@ fn detection_params() -> Vec<ParamSpec> {
             human: "Test-time passes",
             kind: ParamType::Int { min: 1, max: crate::learned::MAX_PASSES as i64 },
             default: Value::Int(1),
-            help: "Learned method: runs of the network on shifted voxel grids, averaged (N passes take N times as long; the classic method ignores it).",
+            help: "Learned method: runs of the network on turned views and shifted voxel grids, averaged (N passes take N times as long; the classic method ignores it).",
         },
     ]
 }

@@ -397,6 +397,48 @@ fn embedded_model_finds_and_consolidates_box_edges() {
 }
 
 #[test]
+fn pass_rotations_are_proper_and_spread() {
+    use sfcnet::learned::input::pass_rotation;
+    assert_eq!(pass_rotation(0), nalgebra::Matrix3::identity());
+    let rots: Vec<_> = (1..=8).map(pass_rotation).collect();
+    for (p, r) in rots.iter().enumerate() {
+        let err = (r.transpose() * r - nalgebra::Matrix3::identity()).abs().max();
+        assert!(err < 1e-5 && (r.determinant() - 1.0).abs() < 1e-5, "pass {}: not a rotation", p + 1);
+        // Angle from the identity, and between passes: none is a near copy of another.
+        for q in rots.iter().skip(p + 1) {
+            let cos = ((r.transpose() * q).trace() - 1.0) / 2.0;
+            assert!(cos < 0.95, "two passes within {:.1}°", cos.acos().to_degrees());
+        }
+    }
+}
+
+#[test]
+fn a_rotated_pass_answers_in_the_clouds_own_frame() {
+    // Pass 3 runs the embedded model on the box turned by pass_rotation(3); its displacements
+    // must come back turned back: consolidation then brings sharp points nearer the box's
+    // analytic edges, as pass 0 does (a vector left in the turned frame points elsewhere).
+    let (pts, dist) = noisy_box(20_000, 5);
+    let det = LearnedDetector::embedded().unwrap();
+    let cfg = det.meta().config;
+    let dev = device("flex").unwrap();
+    for pass in [0, 3] {
+        let raw = infer_pass(det.net(), &cfg, &pts, usize::MAX, pass, &dev).unwrap();
+        let sharp: Vec<usize> = (0..pts.len()).filter(|&i| raw.logits[i] > 0.0 && dist[i] < 0.03).collect();
+        assert!(sharp.len() > 1000, "pass {pass}: {} sharp points", sharp.len());
+        let before = sharp.iter().map(|&i| dist[i]).sum::<f32>() / sharp.len() as f32;
+        let after = sharp
+            .iter()
+            .map(|&i| {
+                let q = [0, 1, 2].map(|c| pts[i][c] + raw.displacement[i][c]);
+                box_edge_distance(&q, &[1.0, 0.8, 0.6])
+            })
+            .sum::<f32>()
+            / sharp.len() as f32;
+        assert!(after < 0.7 * before, "pass {pass}: consolidation moved points from {before} to {after}");
+    }
+}
+
+#[test]
 fn same_part_at_two_densities_gets_the_same_creases() {
     // Three synthetic test-split parts sampled at 10k and at 200k points (noise 0.01): the mean
     // F1 against the oracle's labels stays within 0.03 between the densities (the README

@@ -115,7 +115,7 @@ typedef struct sfcnet_params {
    */
   int32_t skip_non_finite;
   /*
-   Test-time passes of the learned detector, averaged over shifted voxel grids (1 to 16;
+   Test-time passes of the learned detector, averaged over turned views on shifted voxel grids (1 to 16;
    1, the default, is the plain network; N passes take N times as long). The classic
    detector ignores it.
    */

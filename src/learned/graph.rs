@@ -54,11 +54,13 @@ pub fn voxel_subsample_pass(points: &[[f32; 3]], voxel: f32, pass: u32) -> Resul
     Ok(out)
 }
 
+/// Increments of the R3 low-discrepancy sequence: 1/φ₃, 1/φ₃², 1/φ₃³ (φ₃ the plastic number).
+pub(crate) const R3_ALPHA: [f64; 3] = [0.819_172_513_396_164_4, 0.671_043_606_703_789_2, 0.549_700_477_901_970_5];
+
 /// Grid offset of pass `pass`, in voxels: `frac(pass · α)` per axis with α = 1/φ₃, 1/φ₃², 1/φ₃³
 /// (φ₃ the plastic number), zero for pass 0.
 fn grid_offset(pass: u32) -> [f32; 3] {
-    const ALPHA: [f64; 3] = [0.819_172_513_396_164_4, 0.671_043_606_703_789_2, 0.549_700_477_901_970_5];
-    ALPHA.map(|a| (pass as f64 * a).fract() as f32)
+    R3_ALPHA.map(|a| (pass as f64 * a).fract() as f32)
 }
 
 /// A 64-bit mix (splitmix64 finaliser) of a point's coordinate bits.

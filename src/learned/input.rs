@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use nalgebra::{Matrix3, Vector3};
 
-use super::graph::{Graph, expand, tiles, voxel_subsample_pass};
+use super::graph::{Graph, R3_ALPHA, expand, tiles, voxel_subsample_pass};
 use super::network::{NetTensors, SfcNet};
 use super::{Backbone, LearnedError, ModelConfig};
 use crate::neighbors::NeighborIndex;
@@ -259,6 +259,14 @@ pub fn infer_pass(
     pass: u32,
     device: &Device,
 ) -> Result<RawOutput, LearnedError> {
+    let rot = pass_rotation(pass);
+    let rotated: Vec<[f32; 3]>;
+    let points = if pass == 0 {
+        points
+    } else {
+        rotated = points.iter().map(|p| rotate(&rot, p)).collect();
+        &rotated
+    };
     let (input, index) = subsample_input_pass(points, cfg, pass)?;
     let m = input.sub.len();
     let width = net.query_width();
@@ -302,7 +310,39 @@ pub fn infer_pass(
             displacement.extend(std::iter::repeat_n([0.0; 3], chunk.len()));
         }
     }
+    if pass != 0 {
+        let back = rot.transpose();
+        displacement.iter_mut().for_each(|d| *d = rotate(&back, d));
+    }
     Ok(RawOutput { logits, displacement, subsample: m, tiles: parts.len() })
+}
+
+/// Rotation of test-time pass `pass` about the normalised frame's origin: the identity for pass
+/// 0, else a quaternion from Shoemake's uniform map of a low-discrepancy point (the R3
+/// sequence, started half a period from the grid offsets'), so the passes' orientations spread
+/// evenly over SO(3). The network is not rotation invariant; the generator trains it on
+/// randomly rotated parts, so every orientation is a valid view of the same cloud, and its
+/// errors differ between orientations more than between grid shifts alone.
+pub fn pass_rotation(pass: u32) -> Matrix3<f32> {
+    if pass == 0 {
+        return Matrix3::identity();
+    }
+    let u = R3_ALPHA.map(|a| (0.5 + pass as f64 * a).fract());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u[0]).sqrt(), u[0].sqrt());
+    let q = nalgebra::Quaternion::new(
+        b * (tau * u[2]).cos(),
+        a * (tau * u[1]).sin(),
+        a * (tau * u[1]).cos(),
+        b * (tau * u[2]).sin(),
+    );
+    nalgebra::UnitQuaternion::from_quaternion(q).to_rotation_matrix().into_inner().cast::<f32>()
+}
+
+/// `r · p`.
+fn rotate(r: &Matrix3<f32>, p: &[f32; 3]) -> [f32; 3] {
+    let v = r * Vector3::new(p[0], p[1], p[2]);
+    [v.x, v.y, v.z]
 }
 
 /// Original points answered per pass of the query layer (bounds memory to

@@ -258,7 +258,7 @@ impl LearnedDetector {
         self
     }
 
-    /// Sets the number of test-time passes, each on a shifted voxel grid, whose outputs are
+    /// Sets the number of test-time passes, each on a turned view and a shifted voxel grid, whose outputs are
     /// averaged (1, the default, is the plain network; `n` passes cost `n`× the time).
     ///
     /// # Errors

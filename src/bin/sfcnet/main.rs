@@ -61,7 +61,7 @@ pub(crate) struct ModelArgs {
     /// Tensor backend of the learned method (flex; ndarray in builds with that feature).
     #[arg(long, default_value = "flex")]
     backend: String,
-    /// Test-time passes of the learned method, each on a shifted voxel grid, averaged
+    /// Test-time passes of the learned method, each on a turned view and a shifted voxel grid, averaged
     /// (1: the plain network; N passes take N times as long).
     #[arg(long, default_value_t = 1)]
     passes: usize,

@@ -83,7 +83,7 @@ pub struct TrainArgs {
     /// 20000); denser clouds teach the network the fully occupied subsample of dense scans.
     #[arg(long, num_args = 2, value_names = ["MIN", "MAX"])]
     points: Option<Vec<usize>>,
-    /// Train each step on a randomly shifted voxel grid (as `--passes` uses at inference)
+    /// Train each step on a randomly shifted voxel grid (the grids `--passes` uses at inference)
     /// instead of the fixed one.
     #[arg(long)]
     grid_jitter: bool,
