@@ -332,20 +332,41 @@ fn resume_on(dev: &Device) {
     assert_eq!(csv.lines().count(), 3, "{csv}");
 }
 
+/// The short run with `tweak`, whose best model must record `value` under `field` of its
+/// training configuration; returns the final network's logits on a box.
+fn short_run_recording(
+    dev: &Device,
+    field: &str,
+    value: serde_json::Value,
+    tweak: impl Fn(&mut sfcnet::learned::train::TrainConfig),
+) -> Vec<f32> {
+    let d = tempfile::tempdir().unwrap();
+    short_run_with(d.path(), None, false, dev, tweak).unwrap();
+    let (_, best) = file::load(&d.path().join("m.sfm"), dev).unwrap();
+    assert_eq!(best.training["config"][field], value, "{field} not recorded");
+    let (net, meta) = file::load(&d.path().join("m.sfm.ckpt/net.sfm"), dev).unwrap();
+    infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, 1, dev).unwrap().logits
+}
+
 #[test]
 fn grid_jitter_is_seeded_and_changes_the_training() {
     let dev = backends().remove(0);
-    let run = |jitter: bool| {
-        let d = tempfile::tempdir().unwrap();
-        short_run_with(d.path(), None, false, &dev, |c| c.grid_jitter = jitter).unwrap();
-        let (_, best) = file::load(&d.path().join("m.sfm"), &dev).unwrap();
-        assert_eq!(best.training["config"]["grid_jitter"], serde_json::json!(jitter));
-        let (net, meta) = file::load(&d.path().join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
-        infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, 1, &dev).unwrap().logits
-    };
+    let run = |jitter: bool| short_run_recording(&dev, "grid_jitter", jitter.into(), |c| c.grid_jitter = jitter);
     let (a, b, plain) = (run(true), run(true), run(false));
     assert_eq!(a, b, "the same seed gives the same jittered run");
     assert_ne!(a, plain, "jitter did not change the subsamples trained on");
+}
+
+#[test]
+fn focal_loss_is_recorded_and_changes_the_training() {
+    let dev = backends().remove(0);
+    let run = |gamma: f64| short_run_recording(&dev, "focal_gamma", gamma.into(), |c| c.focal_gamma = gamma);
+    assert_ne!(run(2.0), run(0.0), "the focal term did not change the gradient");
+    for bad in [-1.0, f64::NAN, 11.0] {
+        let d = tempfile::tempdir().unwrap();
+        let err = short_run_with(d.path(), None, false, &dev, |c| c.focal_gamma = bad).unwrap_err().to_string();
+        assert!(err.contains("focal_gamma"), "{err}");
+    }
 }
 
 /// A noisy box `[-1,1]×[-0.8,0.8]×[-0.6,0.6]` (noise U(±0.01)) and each point's distance to the

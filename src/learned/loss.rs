@@ -13,7 +13,19 @@ use serde::{Deserialize, Serialize};
 /// Mean of `weight · BCE(logit, target)` over `weight`'s sum (weights are 0 or 1: points inside
 /// the training crop).
 pub fn bce_with_logits(logit: Tensor<1>, target: Tensor<1>, weight: Tensor<1>) -> Tensor<1> {
+    focal_bce_with_logits(logit, target, weight, 0.0)
+}
+
+/// The focal loss of Lin et al. (2017): each point's BCE scaled by `(1 − p_t)^γ`, `p_t` the
+/// probability the network gives the true label (`p_t = e^{−BCE}`, exactly), averaged as
+/// [`bce_with_logits`]; `γ = 0` is plain BCE. It shifts the gradient from the many points the
+/// network already gets right (flat faces, right-angle creases) to the hard ones: creases of
+/// 30–60° that the generator marks sharp are a small share of the sharp points, and a BCE
+/// network labels well under half of them (`benches/recall_by_curve.py`).
+pub fn focal_bce_with_logits(logit: Tensor<1>, target: Tensor<1>, weight: Tensor<1>, gamma: f64) -> Tensor<1> {
     let per = logit.clone().clamp_min(0.0) - logit.clone() * target + logit.abs().neg().exp().log1p();
+    let per =
+        if gamma > 0.0 { per.clone() * (per.neg().exp().neg() + 1.0).clamp_min(0.0).powf_scalar(gamma) } else { per };
     let denom = weight.clone().sum().clamp_min(1.0);
     (per * weight).sum() / denom
 }
@@ -82,6 +94,27 @@ mod tests {
             sum += w[i] as f64 * l;
         }
         assert!((got as f64 - sum / 4.0).abs() < 1e-5, "{got} vs {}", sum / 4.0);
+    }
+
+    #[test]
+    fn focal_loss_matches_the_textbook_formula() {
+        let d = Device::flex();
+        let x = [-3.0f32, -0.4, 0.0, 0.7, 4.0, 12.0];
+        let y = [0.0f32, 1.0, 1.0, 0.0, 1.0, 0.0];
+        let w = [1.0f32, 1.0, 1.0, 0.0, 1.0, 1.0];
+        for gamma in [0.0, 1.0, 2.0] {
+            let got: f32 =
+                focal_bce_with_logits(t1(x.to_vec(), &d), t1(y.to_vec(), &d), t1(w.to_vec(), &d), gamma).into_scalar();
+            // −(1 − p_t)^γ log p_t with p_t = σ(x) for y = 1 and 1 − σ(x) for y = 0, in f64.
+            let mut sum = 0.0f64;
+            for i in 0..x.len() {
+                let s = 1.0 / (1.0 + (-(x[i] as f64)).exp());
+                let pt = if y[i] == 1.0 { s } else { 1.0 - s };
+                sum += w[i] as f64 * -(1.0 - pt).powf(gamma) * pt.ln();
+            }
+            let want = sum / 5.0;
+            assert!((got as f64 - want).abs() < 1e-5 * want.max(1.0), "gamma {gamma}: {got} vs {want}");
+        }
     }
 
     #[test]

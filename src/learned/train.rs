@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use super::file::{self, ModelMeta};
 use super::graph::Graph;
 use super::input::{positions_tensor, subsample_input_pass};
-use super::loss::{Schedule, bce_with_logits, masked_mse};
+use super::loss::{Schedule, focal_bce_with_logits, masked_mse};
 use super::network::SfcNet;
 use super::{LearnedDetector, LearnedError, ModelConfig, detection_of};
 use crate::abc::{find_models, load};
@@ -90,6 +90,11 @@ pub struct TrainConfig {
     /// have `false`.
     #[serde(default)]
     pub grid_jitter: bool,
+    /// Focusing parameter γ of the classification loss ([`super::loss::focal_bce_with_logits`]);
+    /// 0, the default and the paper's, is plain BCE. Files written before the field existed
+    /// have 0.
+    #[serde(default)]
+    pub focal_gamma: f64,
 }
 
 impl TrainConfig {
@@ -115,6 +120,7 @@ impl TrainConfig {
             checkpoint_every: 200,
             init: None,
             grid_jitter: false,
+            focal_gamma: 0.0,
         }
     }
 
@@ -295,7 +301,7 @@ fn step_loss(
     let yt = Tensor::<1>::from_data(TensorData::new(y, [n]), device);
     let wt = Tensor::<1>::from_data(TensorData::new(weight, [n]), device);
     let mt = Tensor::<1>::from_data(TensorData::new(mask, [n]), device);
-    let bce = bce_with_logits(logit, yt, wt);
+    let bce = focal_bce_with_logits(logit, yt, wt, cfg.focal_gamma);
     let mse = masked_mse(disp, positions_tensor(&target, device), mt);
     let (wc, wd) = cfg.schedule.weights(epoch);
     let wd = if cfg.displacement { wd } else { 0.0 };
@@ -456,6 +462,9 @@ pub fn train(
             None => None,
         };
         cfg.model.validate()?;
+        if !(cfg.focal_gamma.is_finite() && (0.0..=10.0).contains(&cfg.focal_gamma)) {
+            return Err(LearnedError::Config(format!("focal_gamma {} must lie in [0, 10]", cfg.focal_gamma)));
+        }
         if !(cfg.disp_band.is_finite() && cfg.disp_band > 0.0) {
             return Err(LearnedError::Config(format!("disp_band {} must be positive", cfg.disp_band)));
         }

@@ -87,6 +87,10 @@ pub struct TrainArgs {
     /// instead of the fixed one.
     #[arg(long)]
     grid_jitter: bool,
+    /// Focal loss: scale each point's BCE by (1 − p_t)^γ, moving the weight to the hard points
+    /// (0: plain BCE, the default)
+    #[arg(long, default_value_t = 0.0)]
+    focal_gamma: f64,
     /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
     #[arg(long)]
     voxel: Option<f32>,
@@ -143,6 +147,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.init = a.init.clone();
     cfg.disp_band = a.disp_band;
     cfg.grid_jitter = a.grid_jitter;
+    cfg.focal_gamma = a.focal_gamma;
     if let Some(p) = &a.points {
         if p[0] == 0 || p[0] > p[1] {
             return Err(format!("--points {} {}: need 0 < MIN <= MAX", p[0], p[1]));
