@@ -3,11 +3,13 @@
 //! curves), their distance, and whether the embedded model labels them sharp. CSV on stdout;
 //! `benches/recall_by_curve.py` joins it with each curve's dihedral angle from the mesh.
 //!
-//! Run: `cargo run --release --example recall_by_curve DIR N [PASSES [MODEL.sfm]] > points.csv`
+//! Run: `cargo run --release --example recall_by_curve DIR N [PASSES [MODEL.sfm | classic]] > points.csv`
 
 use std::path::Path;
 
 use nalgebra::Vector3;
+use sfcnet::detect::Detector;
+use sfcnet::detect::classic::ClassicDetector;
 use sfcnet::eval::{EvalParams, prepare};
 use sfcnet::learned::LearnedDetector;
 
@@ -16,11 +18,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = Path::new(args.first().ok_or("usage: recall_by_curve DIR N [PASSES [MODEL]]")?);
     let n: usize = args.get(1).map_or(Ok(20), |a| a.parse())?;
     let passes: usize = args.get(2).map_or(Ok(1), |a| a.parse())?;
-    let det = match args.get(3) {
-        Some(m) => LearnedDetector::from_file(Path::new(m), sfcnet::learned::device("flex")?)?,
-        None => LearnedDetector::embedded()?,
-    }
-    .with_passes(passes)?;
+    let det: Box<dyn Detector> = match args.get(3).map(String::as_str) {
+        Some("classic") => Box::new(ClassicDetector::default()),
+        Some(m) => {
+            Box::new(LearnedDetector::from_file(Path::new(m), sfcnet::learned::device("flex")?)?.with_passes(passes)?)
+        }
+        None => Box::new(LearnedDetector::embedded()?.with_passes(passes)?),
+    };
     let params = EvalParams::default();
     let mut objs: Vec<_> = std::fs::read_dir(dir)?
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -33,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let yml = obj.with_file_name(format!("{stem}_features.yml"));
         let gt = sfcnet::abc::load(obj, &yml)?;
         let p = prepare(obj, &gt, i, &params)?;
-        let f = sfcnet::detect::detect_cloud(&p.points, &det)?;
+        let f = sfcnet::detect::detect_cloud(&p.points, det.as_ref())?;
         for (j, q) in p.points.iter().enumerate() {
             if p.truth.distance[j] > params.d_max {
                 continue;

@@ -107,11 +107,69 @@ fn several_passes_average_the_single_passes() {
 }
 
 #[test]
+fn shape_features_match_hand_computed_planes_and_creases() {
+    use sfcnet::learned::graph::Graph;
+    use sfcnet::learned::input::{SHAPE_FEATURES, shape_features};
+    // A tilted plane through the origin, normal n: every neighbourhood's normal outer product
+    // is n nᵀ (off-diagonals ×√2) and both eigenvalue ratios of a flat patch are 0 and > 0.
+    let n = nalgebra::Vector3::new(1.0f32, 2.0, 2.0) / 3.0;
+    let (u, v) =
+        (nalgebra::Vector3::new(2.0f32, -1.0, 0.0).normalize(), nalgebra::Vector3::new(2.0f32, 4.0, -5.0).normalize());
+    assert!(u.dot(&n).abs() < 1e-6 && v.dot(&n).abs() < 1e-6);
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let plane: Vec<[f32; 3]> = (0..40)
+        .map(|_| {
+            let p = u * (rng.random::<f32>() * 4.0 - 2.0) + v * (rng.random::<f32>() * 4.0 - 2.0);
+            [p.x, p.y, p.z]
+        })
+        .collect();
+    let all = Graph { k: 40, idx: (0..40u32).cycle().take(40 * 40).collect() };
+    let f = shape_features(&plane, &[&all, &all]);
+    assert_eq!(f.len(), 40 * SHAPE_FEATURES);
+    let r2 = std::f32::consts::SQRT_2;
+    let want = [n.x * n.x, n.y * n.y, n.z * n.z, r2 * n.x * n.y, r2 * n.x * n.z, r2 * n.y * n.z];
+    for p in 0..40 {
+        let row = &f[p * SHAPE_FEATURES..(p + 1) * SHAPE_FEATURES];
+        for scale in 0..2 {
+            let s = &row[scale * 8..scale * 8 + 8];
+            for c in 0..6 {
+                assert!((s[c] - want[c]).abs() < 1e-4, "point {p}: {s:?} vs {want:?}");
+            }
+            assert!(s[6].abs() < 1e-5 && s[7] > 0.3, "flat patch: {s:?}");
+        }
+    }
+    // Two half-planes meeting at a right angle along the z axis, (t, 0, s) and (0, t, s) on a
+    // grid. By hand: z is independent (variance var_s); in xy, with m = E[t] and q = E[t²] per
+    // half, cov = [[a, b], [b, a]], a = q/2 − m²/4, b = −m²/4, so the smallest eigenvalue is
+    // a + b = q/2 − m²/2 along the bisector (1, 1, 0)/√2, the others a − b and var_s.
+    let ts: Vec<f64> = (0..10).map(|i| i as f64 / 9.0).collect();
+    let crease: Vec<[f32; 3]> = ts
+        .iter()
+        .flat_map(|&t| ts.iter().flat_map(move |&z| [[t as f32, 0.0, z as f32], [0.0, t as f32, z as f32]]))
+        .collect();
+    let m = ts.iter().sum::<f64>() / 10.0;
+    let q = ts.iter().map(|t| t * t).sum::<f64>() / 10.0;
+    let var_s = q - m * m;
+    let mut lam = [q / 2.0 - m * m / 2.0, q / 2.0 - m * m / 4.0 + m * m / 4.0, var_s];
+    lam.sort_by(f64::total_cmp);
+    let sum: f64 = lam.iter().sum();
+    let n = crease.len() as u32;
+    let g = Graph { k: n as usize, idx: (0..n).cycle().take((n * n) as usize).collect() };
+    let f = shape_features(&crease, &[&g, &g]);
+    let want = [0.5, 0.5, 0.0, 0.5 * 2f64.sqrt(), 0.0, 0.0, 3.0 * lam[0] / sum, 3.0 * lam[1] / sum];
+    for c in 0..8 {
+        assert!((f[c] as f64 - want[c]).abs() < 1e-4, "crease feature {c}: {} vs {}", f[c], want[c]);
+    }
+}
+
+#[test]
 fn tiling_does_not_change_any_answer() {
-    for (backbone, dev) in
-        [Backbone::Dgcnn, Backbone::PcpNet].into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d)))
-    {
-        let cfg = ModelConfig::new(backbone);
+    // (backbone, shape features): the features are computed before the cut, so they too must
+    // not change anything.
+    let kinds = [(Backbone::Dgcnn, false), (Backbone::Dgcnn, true), (Backbone::PcpNet, false)];
+    for ((backbone, features), dev) in kinds.into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d))) {
+        let mut cfg = ModelConfig::new(backbone);
+        cfg.widths.shape_features = features;
         let net = SfcNet::new(backbone == Backbone::PcpNet, &cfg.widths, 5, &dev);
         let pts = box_cloud(6000, 1);
         let whole = infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap();
@@ -138,6 +196,17 @@ fn model_file_round_trips_and_refuses_damage() {
 }
 
 fn model_file_on(dev: Device) {
+    let mut with_features = ModelConfig::new(Backbone::Dgcnn);
+    with_features.widths.shape_features = true;
+    let net = SfcNet::new(false, &with_features.widths, 3, &dev);
+    let (back, m) = file::from_bytes(&file::to_bytes(&net, &meta(with_features)).unwrap(), "f.sfm", &dev).unwrap();
+    assert_eq!(m.config, with_features);
+    let pts = box_cloud(2000, 2);
+    assert_eq!(
+        infer(&net, &with_features, &pts, usize::MAX, 1, &dev).unwrap(),
+        infer(&back, &with_features, &pts, usize::MAX, 1, &dev).unwrap()
+    );
+
     let cfg = ModelConfig::new(Backbone::Dgcnn);
     let net = SfcNet::new(false, &cfg.widths, 11, &dev);
     let bytes = file::to_bytes(&net, &meta(cfg)).unwrap();

@@ -31,6 +31,8 @@ pub struct SubsampleInput {
     pub ctx_graph: Graph,
     /// PCPNet patches (normalised offsets, `k_patch` per point) and radii.
     pub patches: Option<(Vec<[f32; 3]>, Vec<f32>)>,
+    /// Local shape features, [`SHAPE_FEATURES`] per point, when the model uses them.
+    pub features: Option<Vec<f32>>,
 }
 
 /// Builds the subsample and its graphs from points in the normalised frame.
@@ -73,7 +75,65 @@ pub fn subsample_input_pass(
             (Graph { k: 1, idx: (0..sub.len() as u32).collect() }, Some(p))
         }
     };
-    Ok((SubsampleInput { picked, sub, graph, ctx_graph, patches }, index))
+    let features = cfg.widths.shape_features.then(|| shape_features(&sub, &[&graph, &ctx_graph]));
+    Ok((SubsampleInput { picked, sub, graph, ctx_graph, patches, features }, index))
+}
+
+/// Shape features per subsample point and neighbourhood scale.
+const FEATURES_PER_SCALE: usize = 8;
+
+/// Length of a point's shape features: [`FEATURES_PER_SCALE`] for each of the two scales (the
+/// EdgeConv graph's `k` and the context graph's `k_ctx` neighbours).
+pub const SHAPE_FEATURES: usize = 2 * FEATURES_PER_SCALE;
+
+/// Local shape features of every subsample point, from the covariance of each of its graph
+/// neighbourhoods (`graphs`, one per scale): the outer product `n nᵀ` of the normal (the
+/// eigenvector of the smallest eigenvalue; six entries, off-diagonal ones ×√2, so it is blind
+/// to the normal's sign and its Frobenius distance between two points is a function of the
+/// angle between their normals), and the smallest and middle eigenvalues over their sum, ×3
+/// (surface variation and planarity, O(1)).
+///
+/// Why: the network's first layer sees positions only through linear functions of offsets and
+/// a max, which resolves a crease's opening angle poorly; the shipped model finds 40 % of the
+/// points on 40–70° creases against 96 % on right angles (`benches/recall_by_curve.py`), while
+/// the covariance detector, blind to the labels, finds 69 %. A feature depends only on its own
+/// graph rows, so tiles (cut after the features are computed) get exact values.
+pub fn shape_features(sub: &[[f32; 3]], graphs: &[&Graph]) -> Vec<f32> {
+    use rayon::prelude::*;
+    let mut out = vec![0f32; sub.len() * FEATURES_PER_SCALE * graphs.len()];
+    out.par_chunks_mut(FEATURES_PER_SCALE * graphs.len()).enumerate().for_each(|(i, f)| {
+        for (g, graph) in graphs.iter().enumerate() {
+            let row = graph.row(i);
+            let n = row.len().max(1) as f32;
+            let mean = row.iter().fold(Vector3::zeros(), |a, &j| a + Vector3::from(sub[j as usize])) / n;
+            let mut cov = Matrix3::zeros();
+            for &j in row {
+                let d = Vector3::from(sub[j as usize]) - mean;
+                cov += d * d.transpose();
+            }
+            let eig = (cov / n).symmetric_eigen();
+            let mut order = [0usize, 1, 2];
+            order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+            let lam = order.map(|o| eig.eigenvalues[o].max(0.0));
+            let sum = lam[0] + lam[1] + lam[2];
+            let nv = eig.eigenvectors.column(order[0]);
+            let r2 = std::f32::consts::SQRT_2;
+            let o = &mut f[g * FEATURES_PER_SCALE..(g + 1) * FEATURES_PER_SCALE];
+            o[..6].copy_from_slice(&[
+                nv[0] * nv[0],
+                nv[1] * nv[1],
+                nv[2] * nv[2],
+                r2 * nv[0] * nv[1],
+                r2 * nv[0] * nv[2],
+                r2 * nv[1] * nv[2],
+            ]);
+            if sum > 0.0 {
+                o[6] = 3.0 * lam[0] / sum;
+                o[7] = 3.0 * lam[1] / sum;
+            }
+        }
+    });
+    out
 }
 
 /// PCPNet patches: offsets from each point to its patch, divided by the patch radius, and
@@ -150,6 +210,10 @@ impl SubsampleInput {
             graph: index_tensor(&self.graph.idx, device),
             ctx_graph: index_tensor(&self.ctx_graph.idx, device),
             patches: self.patches.as_ref().map(|(o, r)| (positions_tensor(o, device), column_tensor(r, device))),
+            features: self
+                .features
+                .as_ref()
+                .map(|f| Tensor::from_data(TensorData::new(f.clone(), [self.sub.len(), SHAPE_FEATURES]), device)),
             queries: positions_tensor(queries, device),
             query_graph: index_tensor(&qgraph.idx, device),
         }
@@ -171,6 +235,9 @@ impl SubsampleInput {
             graph: self.graph.restrict(keep, &remap),
             ctx_graph: self.ctx_graph.restrict(keep, &remap),
             patches,
+            features: self.features.as_ref().map(|f| {
+                keep.iter().flat_map(|&i| f[i * SHAPE_FEATURES..(i + 1) * SHAPE_FEATURES].iter().copied()).collect()
+            }),
         }
     }
 

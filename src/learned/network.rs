@@ -235,6 +235,9 @@ pub struct NetTensors {
     pub ctx_graph: Tensor<1, Int>,
     /// PCPNet patches (normalised offsets), `[m · k_patch, 3]`, and radii `[m, 1]`.
     pub patches: Option<(Tensor<2>, Tensor<2>)>,
+    /// Local shape features of the subsample points, `[m, SHAPE_FEATURES]`, for a network
+    /// built with [`Widths::shape_features`].
+    pub features: Option<Tensor<2>>,
     /// Query positions in voxel units, `[n, 3]`.
     pub queries: Tensor<2>,
     /// Query graph into the subsample, `n · k_query`.
@@ -264,6 +267,11 @@ pub struct Widths {
     pub query: usize,
     /// Hidden width of the heads.
     pub head: usize,
+    /// The first EdgeConv also sees [`super::input::SHAPE_FEATURES`] host-computed local shape
+    /// features per subsample point (see [`super::input::shape_features`]); DGCNN only. Files
+    /// written before the field existed have `false`.
+    #[serde(default)]
+    pub shape_features: bool,
 }
 
 impl SfcNet {
@@ -281,7 +289,7 @@ impl SfcNet {
             (None, Some(p), 3 * c + w.context)
         } else {
             let d = Dgcnn {
-                e1: EdgeConv::new(0, c, &mut rng, device),
+                e1: EdgeConv::new(if w.shape_features { super::input::SHAPE_FEATURES } else { 0 }, c, &mut rng, device),
                 e2: EdgeConv::new(c, c, &mut rng, device),
                 e3: EdgeConv::new(c, c, &mut rng, device),
                 ctx: Dense::new(3 * c, w.context, &mut rng, device),
@@ -302,7 +310,7 @@ impl SfcNet {
     /// Per-subsample-point descriptors `[m, 3c + context]`.
     pub fn descriptors(&self, t: &NetTensors, k: usize, k_ctx: usize, k_patch: usize) -> Tensor<2> {
         if let Some(d) = &self.dgcnn {
-            let f1 = d.e1.forward(None, t.sub.clone(), t.graph.clone(), k);
+            let f1 = d.e1.forward(t.features.clone(), t.sub.clone(), t.graph.clone(), k);
             let f2 = d.e2.forward(Some(f1.clone()), t.sub.clone(), t.graph.clone(), k);
             let f3 = d.e3.forward(Some(f2.clone()), t.sub.clone(), t.graph.clone(), k);
             let cat = Tensor::cat(vec![f1, f2, f3], 1);

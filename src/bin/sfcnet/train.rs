@@ -91,6 +91,10 @@ pub struct TrainArgs {
     /// (0: plain BCE, the default)
     #[arg(long, default_value_t = 0.0)]
     focal_gamma: f64,
+    /// Architecture: the first layer also sees local shape features (normal outer product,
+    /// surface variation, planarity at two neighbourhood scales); DGCNN only
+    #[arg(long)]
+    shape_features: bool,
     /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
     #[arg(long)]
     voxel: Option<f32>,
@@ -131,6 +135,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     model.k_ctx = a.k_ctx.unwrap_or(model.k_ctx);
     model.widths.channels = a.channels.unwrap_or(model.widths.channels);
     model.widths.query = a.query_width.unwrap_or(model.widths.query);
+    model.widths.shape_features |= a.shape_features;
     model.validate().map_err(|e| e.to_string())?;
     let mut cfg = TrainConfig::new(model);
     cfg.epochs = a.epochs;
