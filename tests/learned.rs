@@ -163,6 +163,51 @@ fn shape_features_match_hand_computed_planes_and_creases() {
 }
 
 #[test]
+fn adding_shape_features_keeps_every_answer() {
+    let dev = backends().remove(0);
+    let plain = ModelConfig::new(Backbone::Dgcnn);
+    let net = SfcNet::new(false, &plain.widths, 21, &dev);
+    let pts = box_cloud(3000, 6);
+    let before = infer(&net, &plain, &pts, usize::MAX, 1, &dev).unwrap();
+    let mut featured = plain;
+    featured.widths.shape_features = true;
+    let after = infer(&net.with_shape_features(&dev), &featured, &pts, usize::MAX, 1, &dev).unwrap();
+    let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "logits moved by {worst}");
+}
+
+#[test]
+fn a_training_step_moves_every_layer() {
+    // Regression: the graph max once cut the gradient of every intermediate tensor (it asked
+    // `is_require_grad`, true only for leaves), so a step trained the query layer and heads and
+    // left the backbone as initialised. One step must change the backbone's descriptors too.
+    use burn::module::Module;
+    use sfcnet::learned::graph::Graph;
+    use sfcnet::learned::train::{TrainConfig, training_step};
+    let dev = device("flex").unwrap();
+    let ad = dev.clone().autodiff();
+    let (pts, dist) = noisy_box(3000, 12);
+    let lab = sfcnet::oracle::Labels {
+        sharp: dist.iter().map(|&d| d <= 0.03).collect(),
+        displacement: vec![[0.0; 3]; pts.len()],
+        distance: dist.clone(),
+    };
+    let cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
+    let net = SfcNet::new(false, &cfg.model.widths, 4, &ad);
+    let descriptors = |net: &SfcNet| {
+        let (input, _) = sfcnet::learned::input::subsample_input(&pts, &cfg.model).unwrap();
+        let t = input.tensors(&[], &Graph { k: 1, idx: Vec::new() }, &dev);
+        host(net.descriptors(&t, cfg.model.k, cfg.model.k_ctx, cfg.model.k_patch))
+    };
+    let before = descriptors(&net.valid());
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let (net, _, _, _) = training_step(net, &mut optim, &cfg, (&pts, &lab), (0, 1), 1e-3, &ad).unwrap();
+    let after = descriptors(&net.valid());
+    let moved = before.iter().zip(&after).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(moved > 1e-4, "the backbone's descriptors moved by {moved} in a training step");
+}
+
+#[test]
 fn tiling_does_not_change_any_answer() {
     // (backbone, shape features): the features are computed before the cut, so they too must
     // not change anything.
@@ -354,6 +399,35 @@ fn fine_tuning_starts_from_the_given_model() {
     let after = infer(&net1, &meta1.config, &pts, usize::MAX, 1, &dev).unwrap();
     let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-3, "fine-tuned network moved by {worst}");
+    // Shape features added to a model trained without them: recorded, and (zero weights on
+    // them at the start) the same answers at a negligible learning rate.
+    let featured = tempfile::tempdir().unwrap();
+    short_run_with(featured.path(), None, false, &dev, |c| {
+        c.epochs = 1;
+        c.lr = 1e-12;
+        c.lr_min = 1e-12;
+        c.model.widths.shape_features = true;
+        c.init = Some(init.clone());
+    })
+    .unwrap();
+    let (net3, meta3) = file::load(&featured.path().join("m.sfm"), &dev).unwrap();
+    assert!(meta3.config.widths.shape_features);
+    let with = infer(&net3, &meta3.config, &pts, usize::MAX, 1, &dev).unwrap();
+    let worst = before.logits.iter().zip(&with.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "adding shape features moved the network by {worst}");
+    // At a real learning rate the new weights train: the same fine-tune with and without the
+    // features (identical until their weights move) ends elsewhere.
+    let tune = |features: bool| {
+        let d = tempfile::tempdir().unwrap();
+        short_run_with(d.path(), Some(3), false, &dev, |c| {
+            c.model.widths.shape_features = features;
+            c.init = Some(init.clone());
+        })
+        .unwrap();
+        let (net, meta) = file::load(&d.path().join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
+        infer(&net, &meta.config, &pts, usize::MAX, 1, &dev).unwrap().logits
+    };
+    assert_ne!(tune(true), tune(false), "the shape-feature weights received no gradient");
     // The neighbourhoods are the run's (no parameter depends on them), the layer shapes the
     // file's: a finer voxel is taken, a different width is not.
     let finer = tempfile::tempdir().unwrap();

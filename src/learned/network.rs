@@ -81,7 +81,11 @@ pub fn gather_max(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
     let idx: Vec<i64> = idx.into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
     let host: Vec<f32> = b.clone().detach().into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
     let (val, arg) = argmax_rows(&host, &idx, c, k);
-    if b.is_require_grad() {
+    // `is_tracked`, not `is_require_grad`: the latter holds only for leaves that keep their
+    // gradient, so every intermediate `B` of the network took the host path and no gradient
+    // reached any layer before a graph max (found in session 7; tests/learned.rs,
+    // `a_training_step_moves_every_layer`).
+    if b.is_tracked() {
         b.gather(0, Tensor::<2, Int>::from_data(TensorData::new(arg, [rows, c]), &device))
     } else {
         // Nothing to differentiate (inference): the host maxima are the answer.
@@ -139,6 +143,23 @@ impl EdgeConv {
             (None, None)
         };
         EdgeConv { a, b, p: Dense::new(3, outputs, rng, device), norm: LayerNormConfig::new(outputs).init(device) }
+    }
+
+    /// This first layer (positions only) widened to also take `inputs` feature channels, with
+    /// zero weights on them and its bias moved to the new feature term: it computes exactly
+    /// what it did until training moves the new weights.
+    fn with_inputs(mut self, inputs: usize, device: &Device) -> EdgeConv {
+        if self.a.is_none() {
+            let bias = self.p.bias.val();
+            let [outputs] = bias.dims();
+            // A copy on `device` (a tensor's own device is the inner one of an autodiff device,
+            // where new parameters would get no gradient), not the same graph node.
+            let bias = Tensor::from_data(bias.into_data(), device);
+            let zero = |d: &Device| Param::from_tensor(Tensor::zeros([inputs, outputs], d));
+            self.a = Some(Dense { weight: zero(device), bias: Param::from_tensor(bias) });
+            self.b = Some(Dense { weight: zero(device), bias: Param::from_tensor(Tensor::zeros([outputs], device)) });
+        }
+        self
     }
 
     fn parts(&self, f: Option<Tensor<2>>, x: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
@@ -354,6 +375,18 @@ impl SfcNet {
     /// Channels of the query layer.
     pub fn query_width(&self) -> usize {
         self.query_p.weight.val().dims()[1]
+    }
+
+    /// This DGCNN network made to take shape features ([`Widths::shape_features`]) without
+    /// changing its answers: the first EdgeConv gets zero weights on them (fine-tuning a model
+    /// trained without them). A PCPNet network, or one that has them, is returned unchanged.
+    ///
+    /// `device` is the one the network lives on (the autodiff device when it is to be trained).
+    pub fn with_shape_features(mut self, device: &Device) -> SfcNet {
+        if let Some(d) = self.dgcnn.take() {
+            self.dgcnn = Some(Dgcnn { e1: d.e1.with_inputs(super::input::SHAPE_FEATURES, device), ..d });
+        }
+        self
     }
 
     /// Whether this network has the PCPNet backbone.

@@ -457,7 +457,11 @@ pub fn train(
                     k_query: m.k_query,
                     ..meta.config
                 };
-                Some(net)
+                // Shape features may be added to a model trained without them (zero weights
+                // on them at the start, so the run starts from the file's answers).
+                let add = m.widths.shape_features && !meta.config.widths.shape_features;
+                cfg.model.widths.shape_features |= add;
+                Some(if add { net.with_shape_features(&ad) } else { net })
             }
             None => None,
         };
