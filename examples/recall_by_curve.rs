@@ -1,6 +1,6 @@
 //! Diagnostic: for each model of an ABC-format folder, the points within `d_max` of a sharp
 //! curve, with the index of that curve (in the order `sfcnet::abc::load` keeps the sharp
-//! curves), their distance, and whether the embedded model labels them sharp. CSV on stdout;
+//! curves), their distance, whether the embedded model labels them sharp, and its score. CSV on stdout;
 //! `benches/recall_by_curve.py` joins it with each curve's dihedral angle from the mesh.
 //!
 //! Run: `cargo run --release --example recall_by_curve DIR N [PASSES [MODEL.sfm | classic]] > points.csv`
@@ -31,7 +31,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .filter(|p| p.extension().is_some_and(|x| x == "obj"))
         .collect();
     objs.sort();
-    println!("model,curve,distance,predicted");
+    println!("model,curve,distance,predicted,score");
     for (i, obj) in objs.iter().take(n).enumerate() {
         let stem = obj.file_stem().and_then(|s| s.to_str()).ok_or("bad file name")?;
         let yml = obj.with_file_name(format!("{stem}_features.yml"));
@@ -44,7 +44,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let v = Vector3::new(q[0] as f64, q[1] as f64, q[2] as f64);
             if let Some((c, _)) = p.index.nearest(&v) {
-                println!("{stem},{c},{:.5},{}", p.truth.distance[j], u8::from(f.detection.sharp[j]));
+                println!(
+                    "{stem},{c},{:.5},{},{:.3}",
+                    p.truth.distance[j],
+                    u8::from(f.detection.sharp[j]),
+                    f.detection.score[j]
+                );
             }
         }
     }
