@@ -177,6 +177,56 @@ fn adding_shape_features_keeps_every_answer() {
 }
 
 #[test]
+fn adding_query_planes_keeps_every_answer() {
+    let dev = backends().remove(0);
+    let plain = ModelConfig::new(Backbone::Dgcnn);
+    let net = SfcNet::new(false, &plain.widths, 21, &dev);
+    let pts = box_cloud(3000, 6);
+    let before = infer(&net, &plain, &pts, usize::MAX, 1, &dev).unwrap();
+    let mut planed = plain;
+    planed.widths.query_planes = 6;
+    let net = net.with_query_planes(6, 3, &dev);
+    assert_eq!(net.query_width(), plain.widths.query + 24);
+    let after = infer(&net, &planed, &pts, usize::MAX, 1, &dev).unwrap();
+    let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "logits moved by {worst}");
+}
+
+#[test]
+fn query_planes_see_offsets_not_positions() {
+    // Each plane's offset is kept relative to the origin (`o − n · x_j`) so that an edge's
+    // distance `|n · x_q + c|` is `|n · (x_q − x_j) + o|`: moving the subsample and the queries
+    // together must change no answer (it does when the fold is wrong), while moving the
+    // queries alone must.
+    let dev = backends().remove(0);
+    let mut w = ModelConfig::new(Backbone::Dgcnn).widths;
+    w.query_planes = 4;
+    let net = SfcNet::new(false, &w, 8, &dev);
+    let (m, n, k, d) = (60, 40, 8, 3 * w.channels + w.context);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let desc: Vec<f32> = (0..m * d).map(|_| rng.random::<f32>() - 0.5).collect();
+    let sub = random_points(m, 1);
+    let queries = random_points(n, 2);
+    let idx: Vec<u32> = (0..n * k).map(|_| rng.random_range(0..m as u32)).collect();
+    let run = |ds: f32, dq: f32| {
+        let s: Vec<[f32; 3]> = sub.iter().map(|p| p.map(|c| c + ds)).collect();
+        let q: Vec<[f32; 3]> = queries.iter().map(|p| p.map(|c| c + dq)).collect();
+        let dt = Tensor::<2>::from_data(TensorData::new(desc.clone(), [m, d]), &dev);
+        let b = net.query_values(dt, positions_tensor(&s, &dev));
+        let (l, disp) = net.answer(b, positions_tensor(&q, &dev), index_tensor(&idx, &dev), k);
+        let mut out = l.into_data().try_to_vec::<f32>().unwrap();
+        out.extend(host(disp));
+        out
+    };
+    let base = run(0.0, 0.0);
+    let worst = |o: &[f32]| base.iter().zip(o).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    let moved_both = worst(&run(12.5, 12.5));
+    assert!(moved_both < 2e-3, "translating everything moved the answers by {moved_both}");
+    let moved_queries = worst(&run(0.0, 0.5));
+    assert!(moved_queries > 1e-2, "the answers ignore where the query lies ({moved_queries})");
+}
+
+#[test]
 fn a_training_step_moves_every_layer() {
     // Regression: the graph max once cut the gradient of every intermediate tensor (it asked
     // `is_require_grad`, true only for leaves), so a step trained the query layer and heads and
@@ -211,10 +261,19 @@ fn a_training_step_moves_every_layer() {
 fn tiling_does_not_change_any_answer() {
     // (backbone, shape features): the features are computed before the cut, so they too must
     // not change anything.
-    let kinds = [(Backbone::Dgcnn, false), (Backbone::Dgcnn, true), (Backbone::PcpNet, false)];
-    for ((backbone, features), dev) in kinds.into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d))) {
+    // Query planes are computed per subsample point inside the tile, with the descriptors.
+    let kinds = [
+        (Backbone::Dgcnn, false, 0),
+        (Backbone::Dgcnn, true, 0),
+        (Backbone::Dgcnn, false, 4),
+        (Backbone::PcpNet, false, 0),
+    ];
+    for ((backbone, features, planes), dev) in
+        kinds.into_iter().flat_map(|b| backends().into_iter().map(move |d| (b, d)))
+    {
         let mut cfg = ModelConfig::new(backbone);
         cfg.widths.shape_features = features;
+        cfg.widths.query_planes = planes;
         let net = SfcNet::new(backbone == Backbone::PcpNet, &cfg.widths, 5, &dev);
         let pts = box_cloud(6000, 1);
         let whole = infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap();
@@ -428,6 +487,26 @@ fn fine_tuning_starts_from_the_given_model() {
         infer(&net, &meta.config, &pts, usize::MAX, 1, &dev).unwrap().logits
     };
     assert_ne!(tune(true), tune(false), "the shape-feature weights received no gradient");
+    // Query planes likewise: recorded, the same answers at first, then their weights train.
+    let planed = |lr: Option<f64>, planes: usize| {
+        let d = tempfile::tempdir().unwrap();
+        short_run_with(d.path(), lr.map_or(Some(3), |_| None), false, &dev, |c| {
+            if let Some(lr) = lr {
+                (c.epochs, c.lr, c.lr_min) = (1, lr, lr);
+            }
+            c.model.widths.query_planes = planes;
+            c.init = Some(init.clone());
+        })
+        .unwrap();
+        let file = if lr.is_some() { "m.sfm" } else { "m.sfm.ckpt/net.sfm" };
+        let (net, meta) = file::load(&d.path().join(file), &dev).unwrap();
+        assert_eq!(meta.config.widths.query_planes, planes);
+        infer(&net, &meta.config, &pts, usize::MAX, 1, &dev).unwrap().logits
+    };
+    let still = planed(Some(1e-12), 5);
+    let worst = before.logits.iter().zip(&still).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-3, "adding query planes moved the network by {worst}");
+    assert_ne!(planed(None, 5), planed(None, 0), "the query planes' weights received no gradient");
     // The neighbourhoods are the run's (no parameter depends on them), the layer shapes the
     // file's: a finer voxel is taken, a different width is not.
     let finer = tempfile::tempdir().unwrap();

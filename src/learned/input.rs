@@ -365,7 +365,9 @@ pub fn infer_pass(
     let inv = 1.0 / cfg.voxel;
     let mut logits = Vec::with_capacity(points.len());
     let mut displacement = Vec::with_capacity(points.len());
-    for chunk in points.chunks(QUERY_CHUNK) {
+    // Query planes make the query layer's tensors per edge (`k_query` rows per point).
+    let chunk_len = if cfg.widths.query_planes > 0 { QUERY_CHUNK / 4 } else { QUERY_CHUNK };
+    for chunk in points.chunks(chunk_len) {
         let q: Vec<[f32; 3]> = chunk.iter().map(|p| p.map(|c| c * inv)).collect();
         let qg = Graph::knn(&index, &q, cfg.k_query)?;
         let (l, d) = net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);

@@ -126,7 +126,7 @@ impl ModelConfig {
             k_patch: 32,
             k_query: 8,
             pca_align: false,
-            widths: Widths { channels: 64, context: 64, query: 128, head: 64, shape_features: false },
+            widths: Widths { channels: 64, context: 64, query: 128, head: 64, shape_features: false, query_planes: 0 },
             displacement: true,
         }
     }
@@ -150,6 +150,9 @@ impl ModelConfig {
             if !(2..=4096).contains(&v) {
                 return bad(format!("width {name} = {v} must lie in 2..=4096"));
             }
+        }
+        if w.query_planes > 64 {
+            return bad(format!("query_planes = {} must lie in 0..=64", w.query_planes));
         }
         if w.shape_features && self.backbone == Backbone::PcpNet {
             return bad("shape features are an input of the DGCNN backbone only".into());

@@ -18,6 +18,19 @@
 //! than local geometry. We replace it by a *context* feature: a max over the `k_ctx` nearest
 //! subsample points of a projection of the concatenated layer outputs — wide (several voxel
 //! spacings), still local, so tiling with a halo gives exactly the untiled answer.
+//!
+//! ## Query planes
+//! The query layer answers an original point `q` from its `k_query` nearest subsample points
+//! `j` as `σ(LN(max_j (W_f d_j + W_p (x_j − x_q))))`. Factorised, the argmax over `j` does not
+//! depend on where `q` lies, and `q`'s offset enters only along the fixed directions of `W_p`'s
+//! columns, so the heads must work out from a fixed linear embedding how far `q` is from a
+//! crease whose direction the descriptors encode: a product of the two, which an MLP only
+//! approximates. The label band's border lies inside a voxel of the crease (d_max 0.03 against
+//! a voxel of 0.045), so this is where the classifier errs. With [`Widths::query_planes`]
+//! `P > 0`, each subsample point also proposes `P` planes (normals `n_jk` and offsets `o_jk`,
+//! linear in its descriptor) and each edge adds `U |n_jk · (x_q − x_j) + o_jk|`: distances of
+//! `q` to planes the descriptor chose, e.g. the two through its crease. This edge term is per
+//! edge, so the max is over an `n · k_query × query` tensor ([`group_max`]).
 
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig};
@@ -48,6 +61,15 @@ impl Dense {
         }
     }
 
+    /// `inputs → outputs` with zero weights and bias: a new input that leaves a trained
+    /// network's answers unchanged until training moves it.
+    pub fn zeros(inputs: usize, outputs: usize, device: &Device) -> Dense {
+        Dense {
+            weight: Param::from_tensor(Tensor::zeros([inputs, outputs], device)),
+            bias: Param::from_tensor(Tensor::zeros([outputs], device)),
+        }
+    }
+
     /// `x W + b` for `x` of shape `[n, inputs]`.
     pub fn forward(&self, x: Tensor<2>) -> Tensor<2> {
         x.matmul(self.weight.val()) + self.bias.val().unsqueeze_dim(0)
@@ -71,16 +93,28 @@ impl Dense {
 /// (`sfcnet bench`, "max over k=16 neighbours" rows). Without autodiff (inference) the host
 /// maxima are returned directly.
 pub fn gather_max(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
+    // `convert` fixes the element type, so `to_vec` cannot fail.
+    let idx: Vec<i64> = idx.into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
+    gather_max_host(b, &idx, k)
+}
+
+/// [`gather_max`] over consecutive groups of `k` rows of `b` (rows `0..k`, `k..2k`, …): the
+/// max over per-edge values laid out query by query.
+pub fn group_max(b: Tensor<2>, k: usize) -> Tensor<2> {
+    let idx: Vec<i64> = (0..b.dims()[0] as i64).collect();
+    gather_max_host(b, &idx, k)
+}
+
+/// [`gather_max`] with the indices on the host.
+fn gather_max_host(b: Tensor<2>, idx: &[i64], k: usize) -> Tensor<2> {
     let [_, c] = b.dims();
-    let rows = idx.dims()[0] / k.max(1);
+    let rows = idx.len() / k.max(1);
     if rows == 0 || c == 0 {
         return b.slice([0..0, 0..c]);
     }
     let device = b.device();
-    // `convert` fixes the element type, so `to_vec` cannot fail.
-    let idx: Vec<i64> = idx.into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
     let host: Vec<f32> = b.clone().detach().into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
-    let (val, arg) = argmax_rows(&host, &idx, c, k);
+    let (val, arg) = argmax_rows(&host, idx, c, k);
     // `is_tracked`, not `is_require_grad`: the latter holds only for leaves that keep their
     // gradient, so every intermediate `B` of the network took the host path and no gradient
     // reached any layer before a graph max (found in session 7; tests/learned.rs,
@@ -275,6 +309,10 @@ pub struct SfcNet {
     query_norm: LayerNorm,
     sharp_head: Head,
     disp_head: Head,
+    /// Descriptor → `P` plane normals (`3P`, point by point) then `P` offsets.
+    query_planes: Option<Dense>,
+    /// Plane distances → query channels.
+    query_u: Option<Dense>,
 }
 
 /// Widths and neighbourhood sizes of the network (part of the model file's configuration).
@@ -293,6 +331,11 @@ pub struct Widths {
     /// written before the field existed have `false`.
     #[serde(default)]
     pub shape_features: bool,
+    /// Planes each subsample point proposes to the query layer (see the module documentation,
+    /// "Query planes"); 0, the default of files written before the field existed, is the
+    /// plain factorised query layer.
+    #[serde(default)]
+    pub query_planes: usize,
 }
 
 impl SfcNet {
@@ -317,15 +360,19 @@ impl SfcNet {
             };
             (Some(d), None, 3 * c + w.context)
         };
-        SfcNet {
-            dgcnn,
-            pcpnet: pcp,
-            query_f: Dense::new(desc, w.query, &mut rng, device),
-            query_p: Dense::new(3, w.query, &mut rng, device),
-            query_norm: LayerNormConfig::new(w.query).init(device),
-            sharp_head: Head::new(w.query, w.head, 1, &mut rng, device),
-            disp_head: Head::new(w.query, w.head, 3, &mut rng, device),
-        }
+        let query_f = Dense::new(desc, w.query, &mut rng, device);
+        let query_p = Dense::new(3, w.query, &mut rng, device);
+        let query_norm = LayerNormConfig::new(w.query).init(device);
+        let sharp_head = Head::new(w.query, w.head, 1, &mut rng, device);
+        let disp_head = Head::new(w.query, w.head, 3, &mut rng, device);
+        // Drawn last, so that a network without planes is initialised as before they existed.
+        let p = w.query_planes;
+        let (query_planes, query_u) = if p > 0 {
+            (Some(Dense::new(desc, 4 * p, &mut rng, device)), Some(Dense::new(p, w.query, &mut rng, device)))
+        } else {
+            (None, None)
+        };
+        SfcNet { dgcnn, pcpnet: pcp, query_f, query_p, query_norm, sharp_head, disp_head, query_planes, query_u }
     }
 
     /// Per-subsample-point descriptors `[m, 3c + context]`.
@@ -350,10 +397,19 @@ impl SfcNet {
         }
     }
 
-    /// The query layer's per-subsample-point term `B` (the query layer is a factorised
-    /// EdgeConv from each original point to its nearest subsample points).
+    /// The query layer's per-subsample-point values (the query layer is a factorised
+    /// EdgeConv from each original point to its nearest subsample points): its term `B`
+    /// (`query` channels), then with query planes their normals (`3P`) and their offsets
+    /// relative to the origin (`o − n · x_j`, `P`); [`SfcNet::query_width`] columns.
     pub fn query_values(&self, desc: Tensor<2>, sub: Tensor<2>) -> Tensor<2> {
-        self.query_f.forward(desc) + self.query_p.forward_linear(sub)
+        let b = self.query_f.forward(desc.clone()) + self.query_p.forward_linear(sub.clone());
+        let Some(planes) = &self.query_planes else { return b };
+        let raw = planes.forward(desc);
+        let [m, w] = raw.dims();
+        let p = w / 4;
+        let normals = raw.clone().slice([0..m, 0..3 * p]);
+        let along = (normals.clone().reshape([m, p, 3]) * sub.reshape([m, 1, 3])).sum_dim(2).reshape([m, p]);
+        Tensor::cat(vec![b, normals, raw.slice([0..m, 3 * p..4 * p]) - along], 1)
     }
 
     /// Heads for query points from the subsample's [`SfcNet::query_values`]: `(logits [n],
@@ -365,16 +421,47 @@ impl SfcNet {
         qgraph: Tensor<1, Int>,
         k_query: usize,
     ) -> (Tensor<1>, Tensor<2>) {
-        let a = self.query_p.forward_linear(queries).neg();
-        let h = leaky_relu(self.query_norm.forward(a + gather_max(b, qgraph, k_query)), SLOPE);
+        let a = self.query_p.forward_linear(queries.clone()).neg();
+        let max = match &self.query_u {
+            None => gather_max(b, qgraph, k_query),
+            Some(u) => {
+                let q = self.query_p.weight.val().dims()[1];
+                let p = u.weight.val().dims()[0];
+                let edges = b.select(0, qgraph);
+                let e = edges.dims()[0];
+                let n = e / k_query.max(1);
+                let normals = edges.clone().slice([0..e, q..q + 3 * p]).reshape([e, p, 3]);
+                let at = queries.reshape([n, 1, 3]).repeat_dim(1, k_query).reshape([e, 1, 3]);
+                let offsets = edges.clone().slice([0..e, q + 3 * p..q + 4 * p]);
+                let dist = ((normals * at).sum_dim(2).reshape([e, p]) + offsets).abs();
+                group_max(edges.slice([0..e, 0..q]) + u.forward_linear(dist), k_query)
+            }
+        };
+        let h = leaky_relu(self.query_norm.forward(a + max), SLOPE);
         let logit = self.sharp_head.forward(h.clone());
         let n = logit.dims()[0];
         (logit.reshape([n]), self.disp_head.forward(h))
     }
 
-    /// Channels of the query layer.
+    /// Columns of [`SfcNet::query_values`]: the query layer's channels, plus `4P` with query
+    /// planes.
     pub fn query_width(&self) -> usize {
-        self.query_p.weight.val().dims()[1]
+        self.query_p.weight.val().dims()[1] + self.query_planes.as_ref().map_or(0, |p| p.weight.val().dims()[1])
+    }
+
+    /// This network with `p` query planes ([`Widths::query_planes`]) added without changing
+    /// its answers: their weights into the query layer start at zero (fine-tuning a model
+    /// trained without them; the planes' own weights are drawn from `seed`). A network that
+    /// has planes, or `p = 0`, is returned unchanged.
+    pub fn with_query_planes(mut self, p: usize, seed: u64, device: &Device) -> SfcNet {
+        if p == 0 || self.query_planes.is_some() {
+            return self;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let [desc, q] = self.query_f.weight.val().dims();
+        self.query_planes = Some(Dense::new(desc, 4 * p, &mut rng, device));
+        self.query_u = Some(Dense::zeros(p, q, device));
+        self
     }
 
     /// This DGCNN network made to take shape features ([`Widths::shape_features`]) without

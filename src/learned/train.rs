@@ -461,7 +461,13 @@ pub fn train(
                 // on them at the start, so the run starts from the file's answers).
                 let add = m.widths.shape_features && !meta.config.widths.shape_features;
                 cfg.model.widths.shape_features |= add;
-                Some(if add { net.with_shape_features(&ad) } else { net })
+                let net = if add { net.with_shape_features(&ad) } else { net };
+                // Query planes likewise (zero weights into the query layer at the start).
+                let planes = if meta.config.widths.query_planes == 0 { m.widths.query_planes } else { 0 };
+                if planes > 0 {
+                    cfg.model.widths.query_planes = planes;
+                }
+                Some(net.with_query_planes(planes, cfg.seed, &ad))
             }
             None => None,
         };

@@ -95,6 +95,11 @@ pub struct TrainArgs {
     /// surface variation, planarity at two neighbourhood scales); DGCNN only
     #[arg(long)]
     shape_features: bool,
+    /// Architecture: planes each subsample point proposes to the query layer, whose distances
+    /// to the answered point enter its edge function (0: none, the default); see
+    /// docs/learned-design.md
+    #[arg(long)]
+    query_planes: Option<usize>,
     /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
     #[arg(long)]
     voxel: Option<f32>,
@@ -136,6 +141,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     model.widths.channels = a.channels.unwrap_or(model.widths.channels);
     model.widths.query = a.query_width.unwrap_or(model.widths.query);
     model.widths.shape_features |= a.shape_features;
+    model.widths.query_planes = a.query_planes.unwrap_or(model.widths.query_planes);
     model.validate().map_err(|e| e.to_string())?;
     let mut cfg = TrainConfig::new(model);
     cfg.epochs = a.epochs;
