@@ -109,7 +109,7 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         extra_mib: m,
     });
     rows.extend(edgeconv_rows(repeat));
-    rows.push(training_row(repeat)?);
+    rows.extend(architecture_rows(&clouds[0], repeat)?);
     let mut vcm_10k = None;
     if let Some(bin) = vcm_bin {
         let vcm = crate::vcm::VcmDetector { bin, offset: 0.1, convolution: 0.05, threshold: 0.16 };
@@ -215,34 +215,58 @@ fn edgeconv_rows(repeat: usize) -> Vec<Row> {
     rows
 }
 
-/// One training step (forward, backward, Adam) on a cloud drawn as training draws it.
-fn training_row(repeat: usize) -> Result<Row, String> {
+/// The architectures `sfcnet train` offers, untrained (the cost does not depend on the
+/// weights): one pass at 10k points, and one training step (forward, backward, Adam) on a
+/// cloud drawn as training draws it; the default widths first, as the baseline.
+fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, String> {
     use sfcnet::learned::train::{TrainConfig, draw_cloud, training_step};
-    use sfcnet::learned::{Backbone, ModelConfig, SfcNet};
+    use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
     let model = sfcnet::synth::generate(sfcnet::synth::model_seed(1, 0), &Default::default());
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     sfcnet::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
     let gt =
         sfcnet::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).map_err(|e| e.to_string())?;
     let (gt, _) = gt.normalized().map_err(|e| e.to_string())?;
-    let cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
-    let mut c = cfg.clone();
-    c.points = (10_000, 10_000);
-    let (pts, lab) = draw_cloud(&gt.mesh, gt.curves.clone(), &c, 3);
-    let ad = burn::tensor::Device::flex().autodiff();
-    let mut net = Some(SfcNet::new(false, &cfg.model.widths, 1, &ad));
-    let mut optim = burn::optim::AdamConfig::new().init();
-    let (t, m) = time(repeat, || {
-        let n = net.take().expect("bench net");
-        let (n, _, _, _) = training_step(n, &mut optim, &c, (&pts, &lab), (0, 1), 1e-3, &ad).expect("bench step");
-        net = Some(n);
-    });
-    Ok(Row {
-        what: "training step (forward + backward + Adam), one cloud".into(),
-        n: pts.len(),
-        median_ms: t,
-        extra_mib: m,
-    })
+    let mut rows = Vec::new();
+    for (name, channels, features, planes) in [
+        ("64 channels (default)", 64, false, 0),
+        ("64 channels, query planes 8", 64, false, 8),
+        ("96 channels, shape features", 96, true, 0),
+        ("96 channels, shape features, query planes 8", 96, true, 8),
+    ] {
+        let mut model = ModelConfig::new(Backbone::Dgcnn);
+        (model.widths.channels, model.widths.shape_features, model.widths.query_planes) = (channels, features, planes);
+        let dev = burn::tensor::Device::flex();
+        let meta = ModelMeta { config: model, threshold: 0.5, training: serde_json::Value::Null };
+        let det = LearnedDetector::new(SfcNet::new(false, &model.widths, 1, &dev), meta, dev);
+        let (t, m) = time(repeat, || {
+            sfcnet::detect::detect_cloud(cloud, &det).expect("bench architecture");
+        });
+        rows.push(Row {
+            what: format!("learned detector, untrained, {name}"),
+            n: cloud.len(),
+            median_ms: t,
+            extra_mib: m,
+        });
+        let mut c = TrainConfig::new(model);
+        c.points = (10_000, 10_000);
+        let (pts, lab) = draw_cloud(&gt.mesh, gt.curves.clone(), &c, 3);
+        let ad = burn::tensor::Device::flex().autodiff();
+        let mut net = Some(SfcNet::new(false, &model.widths, 1, &ad));
+        let mut optim = burn::optim::AdamConfig::new().init();
+        let (t, m) = time(repeat, || {
+            let n = net.take().expect("bench net");
+            let (n, _, _, _) = training_step(n, &mut optim, &c, (&pts, &lab), (0, 1), 1e-3, &ad).expect("bench step");
+            net = Some(n);
+        });
+        rows.push(Row {
+            what: format!("training step (forward + backward + Adam), one cloud, {name}"),
+            n: pts.len(),
+            median_ms: t,
+            extra_mib: m,
+        });
+    }
+    Ok(rows)
 }
 
 /// The oracle on 10k points and 100 curves of all four types (the sizing).
