@@ -186,7 +186,7 @@ fn adding_query_planes_keeps_every_answer() {
     let mut planed = plain;
     planed.widths.query_planes = 6;
     let net = net.with_query_planes(6, 3, &dev);
-    assert_eq!(net.query_width(), plain.widths.query + 24);
+    assert_eq!(net.query_width(), plain.widths.query + 6 * 4 + 6 * 4);
     let after = infer(&net, &planed, &pts, usize::MAX, 1, &dev).unwrap();
     let worst = before.logits.iter().zip(&after.logits).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
     assert!(worst < 1e-5, "logits moved by {worst}");

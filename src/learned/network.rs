@@ -27,10 +27,16 @@
 //! crease whose direction the descriptors encode: a product of the two, which an MLP only
 //! approximates. The label band's border lies inside a voxel of the crease (d_max 0.03 against
 //! a voxel of 0.045), so this is where the classifier errs. With [`Widths::query_planes`]
-//! `P > 0`, each subsample point also proposes `P` planes (normals `n_jk` and offsets `o_jk`,
-//! linear in its descriptor) and each edge adds `U |n_jk · (x_q − x_j) + o_jk|`: distances of
-//! `q` to planes the descriptor chose, e.g. the two through its crease. This edge term is per
-//! edge, so the max is over an `n · k_query × query` tensor ([`group_max`]).
+//! `P > 0`, each subsample point also proposes `P` planes (normals `n_jk` and offsets `o_jk`)
+//! and `R = 4P` plane channels `C_j`, all linear in its descriptor, and the query layer adds
+//! `M max_j (C_j + U |n_j · (x_q − x_j) + o_j|)` before its normalisation: distances of `q` to
+//! planes the descriptor chose (e.g. the two through its crease), and a max whose argmax now
+//! depends on where `q` lies. That max is over a per-edge `n · k_query × R` tensor
+//! ([`group_max`]); it is kept to `R` channels beside the factorised `query` ones because a
+//! per-edge tensor of the query layer's full width (the first version) cost 2.7× the training
+//! step (`sfcnet bench`, the architecture rows, against 1.25× for this one) for a gain at the
+//! ablation budget hardly larger (validation F1 0.790 against 0.787, from 0.771 without
+//! planes; `docs/learned-design.md`, "Resolution and width").
 
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig};
@@ -41,6 +47,9 @@ use rand_chacha::ChaCha8Rng;
 
 /// Slope of the leaky ReLU (DGCNN's 0.2).
 const SLOPE: f64 = 0.2;
+
+/// Plane channels per query plane (`R = 4P`; see "Query planes").
+const PLANE_CHANNELS: usize = 4;
 
 /// A dense layer `y = x W + b` whose weights are drawn from a seeded generator (burn's own
 /// initialisers use a process-wide seed, which would make two models built in parallel differ).
@@ -309,10 +318,12 @@ pub struct SfcNet {
     query_norm: LayerNorm,
     sharp_head: Head,
     disp_head: Head,
-    /// Descriptor → `P` plane normals (`3P`, point by point) then `P` offsets.
+    /// Descriptor → `P` plane normals (`3P`, point by point), `P` offsets, `R` plane channels.
     query_planes: Option<Dense>,
-    /// Plane distances → query channels.
+    /// Plane distances → plane channels, per edge.
     query_u: Option<Dense>,
+    /// Plane channels (after the max over edges) → query channels.
+    query_mix: Option<Dense>,
 }
 
 /// Widths and neighbourhood sizes of the network (part of the model file's configuration).
@@ -367,12 +378,27 @@ impl SfcNet {
         let disp_head = Head::new(w.query, w.head, 3, &mut rng, device);
         // Drawn last, so that a network without planes is initialised as before they existed.
         let p = w.query_planes;
-        let (query_planes, query_u) = if p > 0 {
-            (Some(Dense::new(desc, 4 * p, &mut rng, device)), Some(Dense::new(p, w.query, &mut rng, device)))
+        let (query_planes, query_u, query_mix) = if p > 0 {
+            (
+                Some(Dense::new(desc, 4 * p + PLANE_CHANNELS * p, &mut rng, device)),
+                Some(Dense::new(p, PLANE_CHANNELS * p, &mut rng, device)),
+                Some(Dense::new(PLANE_CHANNELS * p, w.query, &mut rng, device)),
+            )
         } else {
-            (None, None)
+            (None, None, None)
         };
-        SfcNet { dgcnn, pcpnet: pcp, query_f, query_p, query_norm, sharp_head, disp_head, query_planes, query_u }
+        SfcNet {
+            dgcnn,
+            pcpnet: pcp,
+            query_f,
+            query_p,
+            query_norm,
+            sharp_head,
+            disp_head,
+            query_planes,
+            query_u,
+            query_mix,
+        }
     }
 
     /// Per-subsample-point descriptors `[m, 3c + context]`.
@@ -399,17 +425,19 @@ impl SfcNet {
 
     /// The query layer's per-subsample-point values (the query layer is a factorised
     /// EdgeConv from each original point to its nearest subsample points): its term `B`
-    /// (`query` channels), then with query planes their normals (`3P`) and their offsets
-    /// relative to the origin (`o − n · x_j`, `P`); [`SfcNet::query_width`] columns.
+    /// (`query` channels), then with query planes their normals (`3P`), their offsets
+    /// relative to the origin (`o − n · x_j`, `P`) and the plane channels (`R`);
+    /// [`SfcNet::query_width`] columns.
     pub fn query_values(&self, desc: Tensor<2>, sub: Tensor<2>) -> Tensor<2> {
         let b = self.query_f.forward(desc.clone()) + self.query_p.forward_linear(sub.clone());
         let Some(planes) = &self.query_planes else { return b };
         let raw = planes.forward(desc);
         let [m, w] = raw.dims();
-        let p = w / 4;
+        let p = w / (4 + PLANE_CHANNELS);
         let normals = raw.clone().slice([0..m, 0..3 * p]);
         let along = (normals.clone().reshape([m, p, 3]) * sub.reshape([m, 1, 3])).sum_dim(2).reshape([m, p]);
-        Tensor::cat(vec![b, normals, raw.slice([0..m, 3 * p..4 * p]) - along], 1)
+        let offsets = raw.clone().slice([0..m, 3 * p..4 * p]) - along;
+        Tensor::cat(vec![b, normals, offsets, raw.slice([0..m, 4 * p..w])], 1)
     }
 
     /// Heads for query points from the subsample's [`SfcNet::query_values`]: `(logits [n],
@@ -422,35 +450,35 @@ impl SfcNet {
         k_query: usize,
     ) -> (Tensor<1>, Tensor<2>) {
         let a = self.query_p.forward_linear(queries.clone()).neg();
-        let max = match &self.query_u {
-            None => gather_max(b, qgraph, k_query),
-            Some(u) => {
-                let q = self.query_p.weight.val().dims()[1];
-                let p = u.weight.val().dims()[0];
-                let edges = b.select(0, qgraph);
-                let e = edges.dims()[0];
-                let n = e / k_query.max(1);
-                let normals = edges.clone().slice([0..e, q..q + 3 * p]).reshape([e, p, 3]);
-                let at = queries.reshape([n, 1, 3]).repeat_dim(1, k_query).reshape([e, 1, 3]);
-                let offsets = edges.clone().slice([0..e, q + 3 * p..q + 4 * p]);
-                let dist = ((normals * at).sum_dim(2).reshape([e, p]) + offsets).abs();
-                group_max(edges.slice([0..e, 0..q]) + u.forward_linear(dist), k_query)
-            }
-        };
-        let h = leaky_relu(self.query_norm.forward(a + max), SLOPE);
+        let [m, w] = b.dims();
+        let q = self.query_p.weight.val().dims()[1];
+        let mut pre = a + gather_max(b.clone().slice([0..m, 0..q]), qgraph.clone(), k_query);
+        if let (Some(u), Some(mix)) = (&self.query_u, &self.query_mix) {
+            let [p, r] = u.weight.val().dims();
+            let edges = b.slice([0..m, q..w]).select(0, qgraph);
+            let e = edges.dims()[0];
+            let n = e / k_query.max(1);
+            let normals = edges.clone().slice([0..e, 0..3 * p]).reshape([e, p, 3]);
+            let at = queries.reshape([n, 1, 3]).repeat_dim(1, k_query).reshape([e, 1, 3]);
+            let offsets = edges.clone().slice([0..e, 3 * p..4 * p]);
+            let dist = ((normals * at).sum_dim(2).reshape([e, p]) + offsets).abs();
+            let channels = edges.slice([0..e, 4 * p..4 * p + r]);
+            pre = pre + mix.forward_linear(group_max(channels + u.forward_linear(dist), k_query));
+        }
+        let h = leaky_relu(self.query_norm.forward(pre), SLOPE);
         let logit = self.sharp_head.forward(h.clone());
         let n = logit.dims()[0];
         (logit.reshape([n]), self.disp_head.forward(h))
     }
 
-    /// Columns of [`SfcNet::query_values`]: the query layer's channels, plus `4P` with query
+    /// Columns of [`SfcNet::query_values`]: the query layer's channels, plus `4P + R` with query
     /// planes.
     pub fn query_width(&self) -> usize {
         self.query_p.weight.val().dims()[1] + self.query_planes.as_ref().map_or(0, |p| p.weight.val().dims()[1])
     }
 
     /// This network with `p` query planes ([`Widths::query_planes`]) added without changing
-    /// its answers: their weights into the query layer start at zero (fine-tuning a model
+    /// its answers: the plane channels' weights into the query layer start at zero (fine-tuning a model
     /// trained without them; the planes' own weights are drawn from `seed`). A network that
     /// has planes, or `p = 0`, is returned unchanged.
     pub fn with_query_planes(mut self, p: usize, seed: u64, device: &Device) -> SfcNet {
@@ -459,8 +487,9 @@ impl SfcNet {
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [desc, q] = self.query_f.weight.val().dims();
-        self.query_planes = Some(Dense::new(desc, 4 * p, &mut rng, device));
-        self.query_u = Some(Dense::zeros(p, q, device));
+        self.query_planes = Some(Dense::new(desc, 4 * p + PLANE_CHANNELS * p, &mut rng, device));
+        self.query_u = Some(Dense::new(p, PLANE_CHANNELS * p, &mut rng, device));
+        self.query_mix = Some(Dense::zeros(PLANE_CHANNELS * p, q, device));
         self
     }
 
