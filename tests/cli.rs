@@ -413,3 +413,16 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     }
     assert!(!d.path().join("bad.sfm").exists(), "a refused run wrote a model");
 }
+
+#[test]
+fn a_closed_pipe_ends_the_output_quietly() {
+    // `sfcnet pipeline schema | head -1` with a reader gone before the first line: Rust
+    // ignores SIGPIPE, so without the binary restoring it `println!` panics on the write.
+    use std::process::Stdio;
+    let mut child =
+        sfcnet().args(["pipeline", "schema"]).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "stderr after a closed pipe: {err}");
+}
