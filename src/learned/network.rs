@@ -34,7 +34,8 @@
 //! depends on where `q` lies. That max is over a per-edge `n · k_query × R` tensor
 //! ([`group_max`]); it is kept to `R` channels beside the factorised `query` ones because a
 //! per-edge tensor of the query layer's full width (the first version) cost 2.7× the training
-//! step (`sfcnet bench`, the architecture rows, against 1.25× for this one) for a gain at the
+//! step (`sfcnet bench`, the architecture rows, on a loaded machine, against 1.25× for this one
+//! there and 1.6× on a quiet one) for a gain at the
 //! ablation budget hardly larger (validation F1 0.790 against 0.787, from 0.771 without
 //! planes; `docs/learned-design.md`, "Resolution and width").
 

@@ -113,6 +113,8 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     let mut vcm_10k = None;
     if let Some(bin) = vcm_bin {
         let vcm = crate::vcm::VcmDetector { bin, offset: 0.1, convolution: 0.05, threshold: 0.16 };
+        // One untimed run first, so that a missing or failing harness is an error, not a panic.
+        sfcnet::detect::detect_cloud(&clouds[0], &vcm).map_err(|e| format!("--vcm-bin: {e}"))?;
         let (t, m) = time(repeat.min(3), || {
             sfcnet::detect::detect_cloud(&clouds[0], &vcm).expect("bench vcm");
         });
