@@ -124,16 +124,17 @@ fn gather_max_host(b: Tensor<2>, idx: &[i64], k: usize) -> Tensor<2> {
     }
     let device = b.device();
     let host: Vec<f32> = b.clone().detach().into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
-    let (val, arg) = argmax_rows(&host, idx, c, k);
     // `is_tracked`, not `is_require_grad`: the latter holds only for leaves that keep their
     // gradient, so every intermediate `B` of the network took the host path and no gradient
     // reached any layer before a graph max (found in session 7; tests/learned.rs,
     // `a_training_step_moves_every_layer`).
     if b.is_tracked() {
+        let arg = argmax_rows(&host, idx, c, k);
         b.gather(0, Tensor::<2, Int>::from_data(TensorData::new(arg, [rows, c]), &device))
     } else {
-        // Nothing to differentiate (inference): the host maxima are the answer.
-        Tensor::from_data(TensorData::new(val, [rows, c]), &device)
+        // Nothing to differentiate (inference): the host maxima are the answer, and no argmax
+        // is needed (finding it was more than half of a 10k-point inference; `perf`).
+        Tensor::from_data(TensorData::new(max_rows(&host, idx, c, k), [rows, c]), &device)
     }
 }
 
@@ -145,27 +146,53 @@ pub fn gather_max_reduce(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<
     b.select(0, idx).reshape([rows, k, c]).max_dim(1).reshape([rows, c])
 }
 
+/// Rows handed to one rayon task by [`argmax_rows`] and [`max_rows`] (a row is only `k · c`
+/// comparisons).
+const ROWS_PER_TASK: usize = 64;
+
 /// For every row of `idx` (`k` indices into the rows of the `[_, c]` matrix `b`) and every
-/// channel, the largest value and the index of the first neighbour holding it.
-fn argmax_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> (Vec<f32>, Vec<i64>) {
+/// channel, the index of the first neighbour holding the largest value. Branch-free selects
+/// in the inner loop, so that it vectorises.
+fn argmax_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> Vec<i64> {
     use rayon::prelude::*;
     let rows = idx.len() / k;
-    let (mut val, mut arg) = (vec![0f32; rows * c], vec![0i64; rows * c]);
-    val.par_chunks_mut(c).zip(arg.par_chunks_mut(c)).zip(idx.par_chunks(k)).for_each(|((v, a), nb)| {
-        let first = nb[0];
-        a.fill(first);
-        v.copy_from_slice(&b[first as usize * c..(first as usize + 1) * c]);
+    let mut arg = vec![0i64; rows * c];
+    arg.par_chunks_mut(c).zip(idx.par_chunks(k)).with_min_len(ROWS_PER_TASK).for_each_init(
+        || vec![0f32; c],
+        |v, (a, nb)| {
+            let first = nb[0];
+            a.fill(first);
+            v.copy_from_slice(&b[first as usize * c..(first as usize + 1) * c]);
+            for &j in &nb[1..] {
+                let src = &b[j as usize * c..(j as usize + 1) * c];
+                for ((v, a), &s) in v.iter_mut().zip(a.iter_mut()).zip(src) {
+                    let gt = s > *v;
+                    *v = if gt { s } else { *v };
+                    *a = if gt { j } else { *a };
+                }
+            }
+        },
+    );
+    arg
+}
+
+/// For every row of `idx` and every channel, the largest value of `b` over the row's
+/// neighbours (the same comparison as [`argmax_rows`], without the index).
+fn max_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> Vec<f32> {
+    use rayon::prelude::*;
+    let rows = idx.len() / k;
+    let mut val = vec![0f32; rows * c];
+    val.par_chunks_mut(c).zip(idx.par_chunks(k)).with_min_len(ROWS_PER_TASK).for_each(|(v, nb)| {
+        let first = nb[0] as usize;
+        v.copy_from_slice(&b[first * c..(first + 1) * c]);
         for &j in &nb[1..] {
             let src = &b[j as usize * c..(j as usize + 1) * c];
-            for ch in 0..c {
-                if src[ch] > v[ch] {
-                    v[ch] = src[ch];
-                    a[ch] = j;
-                }
+            for (v, &s) in v.iter_mut().zip(src) {
+                *v = if s > *v { s } else { *v };
             }
         }
     });
-    (val, arg)
+    val
 }
 
 /// One factorised EdgeConv layer (see the module documentation).
