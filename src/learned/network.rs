@@ -99,9 +99,9 @@ impl Dense {
 /// to the (first) maximal neighbour, as the max's would. The obvious `select` +
 /// `reshape([rows, k, c])` + `max_dim(1)` builds an `rows · k × c` tensor and reduces its
 /// middle dimension, which burn's flex backend does element by element: that reduction was
-/// more than half of inference time, and the gather is about 4× faster forward and backward
-/// (`sfcnet bench`, "max over k=16 neighbours" rows). Without autodiff (inference) the host
-/// maxima are returned directly.
+/// more than half of inference time, and the gather is about 7× faster forward and 4.5×
+/// with the backward pass (`sfcnet bench`, "max over k=16 neighbours" rows). Without autodiff
+/// (inference) the host maxima are returned directly, found without the argmax.
 pub fn gather_max(b: Tensor<2>, idx: Tensor<1, Int>, k: usize) -> Tensor<2> {
     // `convert` fixes the element type, so `to_vec` cannot fail.
     let idx: Vec<i64> = idx.into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
