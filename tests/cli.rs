@@ -377,6 +377,7 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     let c = meta.config;
     assert_eq!((c.voxel, c.k, c.k_query, c.k_ctx), (0.05, 12, 6, 20));
     assert_eq!((c.widths.channels, c.widths.query), (16, 24));
+    assert!(c.widths.shape_features, "DGCNN trains with shape features unless told otherwise");
     let points = &meta.training["config"]["points"];
     assert_eq!(points, &serde_json::json!([3000, 4000]), "--points is recorded with the run");
     // Fine-tuning keeps the file's layer shapes and neighbourhoods unless told otherwise.
@@ -393,8 +394,11 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     let (_, meta) = sfcnet::learned::file::load(&tuned, &dev).unwrap();
     assert_eq!((meta.config.voxel, meta.config.k_query, meta.config.widths), (0.05, 10, c.widths));
     // Out-of-range values are refused before any work, naming the option's field.
-    let bad: [(&[&str], &str); 5] = [
+    let init = out.to_str().unwrap();
+    let bad: [(&[&str], &str); 7] = [
         (&["--voxel", "0"], "voxel"),
+        (&["--backbone", "pcpnet", "--shape-features"], "shape features"),
+        (&["--shape-features", "false", "--init", init], "cannot be removed"),
         (&["--k", "0"], "k = 0"),
         (&["--channels", "1"], "channels"),
         (&["--points", "5000", "3000"], "--points 5000 3000"),

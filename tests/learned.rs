@@ -165,7 +165,8 @@ fn shape_features_match_hand_computed_planes_and_creases() {
 #[test]
 fn adding_shape_features_keeps_every_answer() {
     let dev = backends().remove(0);
-    let plain = ModelConfig::new(Backbone::Dgcnn);
+    let mut plain = ModelConfig::new(Backbone::Dgcnn);
+    plain.widths.shape_features = false;
     let net = SfcNet::new(false, &plain.widths, 21, &dev);
     let pts = box_cloud(3000, 6);
     let before = infer(&net, &plain, &pts, usize::MAX, 1, &dev).unwrap();
@@ -438,7 +439,13 @@ fn a_model_trained_without_displacement_moves_no_point() {
 fn fine_tuning_starts_from_the_given_model() {
     let dev = device("flex").unwrap();
     let base = tempfile::tempdir().unwrap();
-    short_run_with(base.path(), None, false, &dev, |c| c.epochs = 1).unwrap();
+    // A plain model (no shape features), and fine-tunes that keep it plain unless they add
+    // the features on purpose.
+    short_run_with(base.path(), None, false, &dev, |c| {
+        c.epochs = 1;
+        c.model.widths.shape_features = false;
+    })
+    .unwrap();
     let init = base.path().join("m.sfm");
     let (net0, meta0) = file::load(&init, &dev).unwrap();
     let pts = box_cloud(3000, 4);
@@ -451,6 +458,7 @@ fn fine_tuning_starts_from_the_given_model() {
         c.lr = 1e-12;
         c.lr_min = 1e-12;
         c.seed = 99;
+        c.model.widths.shape_features = false;
         c.init = Some(init.clone());
     })
     .unwrap();
@@ -495,6 +503,7 @@ fn fine_tuning_starts_from_the_given_model() {
                 (c.epochs, c.lr, c.lr_min) = (1, lr, lr);
             }
             c.model.widths.query_planes = planes;
+            c.model.widths.shape_features = false;
             c.init = Some(init.clone());
         })
         .unwrap();
@@ -514,6 +523,7 @@ fn fine_tuning_starts_from_the_given_model() {
         c.model.voxel = 0.045;
         c.model.k_query = 12;
         c.model.widths.channels = 8;
+        c.model.widths.shape_features = false;
         c.init = Some(init.clone());
     })
     .unwrap();
@@ -614,6 +624,16 @@ fn box_edge_distance(p: &[f32; 3], half: &[f32; 3]) -> f32 {
     let mut e: Vec<f32> = (0..3).map(|a| (half[a] - p[a].abs()).abs()).collect();
     e.sort_by(f32::total_cmp);
     (e[0] * e[0] + e[1] * e[1]).sqrt()
+}
+
+#[test]
+fn training_defaults_are_the_shipped_models_architecture() {
+    // A user's `sfcnet train` must build the network the shipped model is, so the README's
+    // recipe and its timings describe what the defaults give.
+    let det = LearnedDetector::embedded().unwrap();
+    assert_eq!(det.meta().config, ModelConfig::new(Backbone::Dgcnn));
+    let pcp = ModelConfig::new(Backbone::PcpNet);
+    assert!(!pcp.widths.shape_features && pcp.validate().is_ok(), "PCPNet takes no shape features");
 }
 
 #[test]

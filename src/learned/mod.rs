@@ -116,8 +116,11 @@ fn trained_displacement() -> bool {
 }
 
 impl ModelConfig {
-    /// The defaults of a backbone (see `docs/learned-design.md` for how they were chosen).
+    /// The defaults of a backbone, the shipped model's architecture for DGCNN (96 channels
+    /// with shape features; 64 plain channels for PCPNet, which takes no shape features). See
+    /// `docs/learned-design.md` for how they were chosen.
     pub fn new(backbone: Backbone) -> ModelConfig {
+        let dgcnn = backbone == Backbone::Dgcnn;
         ModelConfig {
             backbone,
             voxel: DEFAULT_VOXEL,
@@ -126,7 +129,14 @@ impl ModelConfig {
             k_patch: 32,
             k_query: 8,
             pca_align: false,
-            widths: Widths { channels: 64, context: 64, query: 128, head: 64, shape_features: false, query_planes: 0 },
+            widths: Widths {
+                channels: if dgcnn { 96 } else { 64 },
+                context: 64,
+                query: 128,
+                head: 64,
+                shape_features: dgcnn,
+                query_planes: 0,
+            },
             displacement: true,
         }
     }

@@ -81,7 +81,8 @@ pub struct TrainConfig {
     /// Start from this model's weights (fine-tuning) instead of a fresh initialisation; the
     /// layer shapes (widths, PCA alignment) are the model's, and its backbone must be this
     /// run's; the voxel and the neighbour counts are `model`'s (`sfcnet train` fills them from
-    /// the file unless given).
+    /// the file unless given). Shape features and query planes that `model` has and the file
+    /// lacks are added at zero weight (the default `model` has shape features).
     #[serde(default)]
     pub init: Option<PathBuf>,
     /// Each step runs on the subsample of a random test-time pass (shifted voxel grid, salted

@@ -92,9 +92,10 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0.0)]
     focal_gamma: f64,
     /// Architecture: the first layer also sees local shape features (normal outer product,
-    /// surface variation, planarity at two neighbourhood scales); DGCNN only
-    #[arg(long)]
-    shape_features: bool,
+    /// surface variation, planarity at two neighbourhood scales); DGCNN only, where it is the
+    /// default (`--shape-features false` trains without them)
+    #[arg(long, num_args = 0..=1, default_missing_value = "true", value_name = "BOOL")]
+    shape_features: Option<bool>,
     /// Architecture: planes each subsample point proposes to the query layer, whose distances
     /// to the answered point enter its edge function (0: none, the default); see
     /// docs/learned-design.md
@@ -112,7 +113,8 @@ pub struct TrainArgs {
     /// Architecture: neighbours of the DGCNN context max (default 32).
     #[arg(long)]
     k_ctx: Option<usize>,
-    /// Architecture: channels per EdgeConv layer / PointNet layer (default 64).
+    /// Architecture: channels per EdgeConv layer / PointNet layer (default 96 for DGCNN, 64
+    /// for PCPNet).
     #[arg(long)]
     channels: Option<usize>,
     /// Architecture: channels of the query layer, the heads' input (default 128).
@@ -140,7 +142,13 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     model.k_ctx = a.k_ctx.unwrap_or(model.k_ctx);
     model.widths.channels = a.channels.unwrap_or(model.widths.channels);
     model.widths.query = a.query_width.unwrap_or(model.widths.query);
-    model.widths.shape_features |= a.shape_features;
+    if let Some(f) = a.shape_features {
+        // A trained first layer's shape-feature weights cannot be dropped.
+        if !f && a.init.is_some() && model.widths.shape_features {
+            return Err("--shape-features false: the --init model has shape features, which cannot be removed".into());
+        }
+        model.widths.shape_features = f;
+    }
     model.widths.query_planes = a.query_planes.unwrap_or(model.widths.query_planes);
     model.validate().map_err(|e| e.to_string())?;
     let mut cfg = TrainConfig::new(model);
