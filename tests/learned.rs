@@ -228,6 +228,49 @@ fn query_planes_see_offsets_not_positions() {
 }
 
 #[test]
+fn inference_plane_term_matches_the_trained_tensor_form() {
+    // Inference fuses the query planes' edge term on the host; training builds it from
+    // tensors (autodiff needs them). The same weights must give the same answers both ways.
+    let dev = device("flex").unwrap();
+    let ad = dev.clone().autodiff();
+    let mut w = ModelConfig::new(Backbone::Dgcnn).widths;
+    w.query_planes = 3;
+    let (m, n, k, d) = (50, 70, 8, 3 * w.channels + w.context);
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    let desc: Vec<f32> = (0..m * d).map(|_| rng.random::<f32>() - 0.5).collect();
+    let (sub, queries) = (random_points(m, 3), random_points(n, 4));
+    let idx: Vec<u32> = (0..n * k).map(|_| rng.random_range(0..m as u32)).collect();
+    let run = |dev: &Device| {
+        // A fresh network's mixing weights are drawn (not zero), so the term shows.
+        let net = SfcNet::new(false, &w, 8, dev);
+        let dt = Tensor::<2>::from_data(TensorData::new(desc.clone(), [m, d]), dev);
+        let b = net.query_values(dt, positions_tensor(&sub, dev));
+        let (l, disp) = net.answer(b, positions_tensor(&queries, dev), index_tensor(&idx, dev), k);
+        let mut out = l.into_data().convert::<f32>().try_to_vec::<f32>().unwrap();
+        out.extend(host(disp));
+        out
+    };
+    let (fused, tensors) = (run(&dev), run(&ad));
+    let worst = fused.iter().zip(&tensors).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "the fused plane term differs by {worst}");
+    let without = {
+        let mut plain = w;
+        plain.query_planes = 0;
+        let net = SfcNet::new(false, &plain, 8, &dev);
+        let dt = Tensor::<2>::from_data(TensorData::new(desc.clone(), [m, d]), &dev);
+        let b = net.query_values(dt, positions_tensor(&sub, &dev));
+        net.answer(b, positions_tensor(&queries, &dev), index_tensor(&idx, &dev), k)
+            .0
+            .into_data()
+            .convert::<f32>()
+            .try_to_vec::<f32>()
+            .unwrap()
+    };
+    let moved = fused.iter().zip(&without).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(moved > 1e-3, "the plane term changed nothing ({moved})");
+}
+
+#[test]
 fn a_training_step_moves_every_layer() {
     // Regression: the graph max once cut the gradient of every intermediate tensor (it asked
     // `is_require_grad`, true only for leaves), so a step trained the query layer and heads and

@@ -37,7 +37,11 @@
 //! step (`sfcnet bench`, the architecture rows, on a loaded machine, against 1.25× for this one
 //! there and 1.6× on a quiet one) for a gain at the
 //! ablation budget hardly larger (validation F1 0.790 against 0.787, from 0.771 without
-//! planes; `docs/learned-design.md`, "Resolution and width").
+//! planes; `docs/learned-design.md`, "Resolution and width"). Training needs that tensor
+//! for the gradient; inference (nothing tracked) fuses the edge term into one host loop per
+//! query instead, which took the 96-channel, shape-feature network with 8 planes from 1.40× to
+//! 1.30× the network without planes at 10k points, and their extra memory from 22 to 1 MiB
+//! (`sfcnet bench --max-points 10000`, the untrained architecture rows, before and after).
 
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig};
@@ -193,6 +197,46 @@ fn max_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> Vec<f32> {
         }
     });
     val
+}
+
+/// The query planes' edge term at inference: for every query `x` (row of `queries`, `[n, 3]`)
+/// and plane channel, the max over its `k` subsample neighbours `j` (`idx`) of
+/// `C_j + Σ_t U_t |n_jt · x + o_jt|`, from the plane columns of [`SfcNet::query_values`]
+/// (`vals`, `[m, 4P + R]`: normals, offsets, channels) and `U` (`u`, `[P, R]`). It is what
+/// [`SfcNet::answer`]'s tensor form computes for training, where the `n·k`-row edge tensors
+/// it builds were 40 % of a 10k-point inference.
+fn plane_max_rows(vals: &[f32], queries: &[f32], idx: &[i64], k: usize, u: &[f32], [p, r]: [usize; 2]) -> Vec<f32> {
+    use rayon::prelude::*;
+    let w = 4 * p + r;
+    let rows = idx.len() / k.max(1);
+    let mut out = vec![0f32; rows * r];
+    out.par_chunks_mut(r.max(1))
+        .zip(idx.par_chunks(k.max(1)))
+        .zip(queries.par_chunks(3))
+        .with_min_len(ROWS_PER_TASK)
+        .for_each_init(
+            || (vec![0f32; r], vec![0f32; p]),
+            |(v, d), ((o, nb), x)| {
+                o.fill(f32::NEG_INFINITY);
+                for &j in nb {
+                    let row = &vals[j as usize * w..(j as usize + 1) * w];
+                    for (t, d) in d.iter_mut().enumerate() {
+                        let n = &row[3 * t..3 * t + 3];
+                        *d = (n[0] * x[0] + n[1] * x[1] + n[2] * x[2] + row[3 * p + t]).abs();
+                    }
+                    v.copy_from_slice(&row[4 * p..]);
+                    for (&dt, ut) in d.iter().zip(u.chunks_exact(r)) {
+                        for (v, &uc) in v.iter_mut().zip(ut) {
+                            *v += dt * uc;
+                        }
+                    }
+                    for (o, &v) in o.iter_mut().zip(v.iter()) {
+                        *o = if v > *o { v } else { *o };
+                    }
+                }
+            },
+        );
+    out
 }
 
 /// One factorised EdgeConv layer (see the module documentation).
@@ -480,9 +524,28 @@ impl SfcNet {
         let a = self.query_p.forward_linear(queries.clone()).neg();
         let [m, w] = b.dims();
         let q = self.query_p.weight.val().dims()[1];
-        let mut pre = a + gather_max(b.clone().slice([0..m, 0..q]), qgraph.clone(), k_query);
+        // `convert` fixes the element type, so `to_vec` cannot fail.
+        let idx: Vec<i64> = qgraph.clone().into_data().convert::<i64>().try_to_vec::<i64>().expect("converted to i64");
+        let mut pre = a + gather_max_host(b.clone().slice([0..m, 0..q]), &idx, k_query);
         if let (Some(u), Some(mix)) = (&self.query_u, &self.query_mix) {
             let [p, r] = u.weight.val().dims();
+            if !b.is_tracked() {
+                // Inference: the edge term fused on the host, never materialising the
+                // `n·k × (4P + R)` edge tensors (`plane_max_rows`).
+                let host = |t: Tensor<2>| t.into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
+                let maxed = plane_max_rows(
+                    &host(b.slice([0..m, q..w])),
+                    &host(queries),
+                    &idx,
+                    k_query,
+                    &host(u.weight.val()),
+                    [p, r],
+                );
+                let rows = idx.len() / k_query.max(1);
+                let maxed = Tensor::from_data(TensorData::new(maxed, [rows, r]), &mix.weight.val().device());
+                pre = pre + mix.forward_linear(maxed);
+                return self.heads(pre);
+            }
             let edges = b.slice([0..m, q..w]).select(0, qgraph);
             let e = edges.dims()[0];
             let n = e / k_query.max(1);
@@ -493,6 +556,11 @@ impl SfcNet {
             let channels = edges.slice([0..e, 4 * p..4 * p + r]);
             pre = pre + mix.forward_linear(group_max(channels + u.forward_linear(dist), k_query));
         }
+        self.heads(pre)
+    }
+
+    /// The query layer's normalisation and activation, then both heads.
+    fn heads(&self, pre: Tensor<2>) -> (Tensor<1>, Tensor<2>) {
         let h = leaky_relu(self.query_norm.forward(pre), SLOPE);
         let logit = self.sharp_head.forward(h.clone());
         let n = logit.dims()[0];
