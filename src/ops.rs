@@ -277,6 +277,13 @@ fn detection_params() -> Vec<ParamSpec> {
             default: Value::Int(1),
             help: "Learned method: runs of the network on turned views and shifted voxel grids, averaged (N passes take N times as long; the classic method ignores it).",
         },
+        ParamSpec {
+            name: "thin",
+            human: "Network density (points)",
+            kind: ParamType::Int { min: -1, max: i64::MAX },
+            default: Value::Int(-1),
+            help: "Learned method: a cloud of more points is subsampled for the network as if this many had been drawn (its training density; every point is still answered); -1: the model's mean training cloud size, 0: every voxel.",
+        },
     ]
 }
 
@@ -609,6 +616,11 @@ fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::D
     }
     let det = crate::learned::LearnedDetector::embedded()
         .and_then(|d| d.with_passes(int(values, "passes") as usize))
+        .and_then(|d| match int(values, "thin") {
+            n if n < 0 => Ok(d),
+            0 => d.with_thinning(None),
+            n => d.with_thinning(Some(n as usize)),
+        })
         .map_err(|e| e.to_string())?;
     if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
 }

@@ -91,7 +91,7 @@ fn several_passes_average_the_single_passes() {
     let cfg = ModelConfig::new(Backbone::Dgcnn);
     let net = SfcNet::new(false, &cfg.widths, 9, &dev);
     let pts = box_cloud(4000, 2);
-    let single: Vec<_> = (0..3).map(|p| infer_pass(&net, &cfg, &pts, usize::MAX, p, &dev).unwrap()).collect();
+    let single: Vec<_> = (0..3).map(|p| infer_pass(&net, &cfg, &pts, usize::MAX, p, 1.0, &dev).unwrap()).collect();
     let mean = infer(&net, &cfg, &pts, usize::MAX, 3, &dev).unwrap();
     assert_eq!(infer(&net, &cfg, &pts, usize::MAX, 1, &dev).unwrap(), single[0], "one pass is pass 0");
     assert_ne!(single[0].logits, single[1].logits, "pass 1 saw the same subsample");
@@ -728,7 +728,7 @@ fn a_rotated_pass_answers_in_the_clouds_own_frame() {
     let cfg = det.meta().config;
     let dev = device("flex").unwrap();
     for pass in [0, 3] {
-        let raw = infer_pass(det.net(), &cfg, &pts, usize::MAX, pass, &dev).unwrap();
+        let raw = infer_pass(det.net(), &cfg, &pts, usize::MAX, pass, 1.0, &dev).unwrap();
         let sharp: Vec<usize> = (0..pts.len()).filter(|&i| raw.logits[i] > 0.0 && dist[i] < 0.03).collect();
         assert!(sharp.len() > 1000, "pass {pass}: {} sharp points", sharp.len());
         let before = sharp.iter().map(|&i| dist[i]).sum::<f32>() / sharp.len() as f32;
@@ -742,6 +742,33 @@ fn a_rotated_pass_answers_in_the_clouds_own_frame() {
             / sharp.len() as f32;
         assert!(after < 0.7 * before, "pass {pass}: consolidation moved points from {before} to {after}");
     }
+}
+
+#[test]
+fn dense_clouds_are_subsampled_at_the_training_density() {
+    // The shipped model was trained on clouds of 10k to 20k points (models/README.md), so a
+    // denser cloud's subsample is thinned to that of a 15k-point one: the voxel count of the
+    // first 15k points of the same random sampling, not the dense cloud's full occupancy.
+    let det = LearnedDetector::embedded().unwrap();
+    assert_eq!(det.thinning(), Some(15_000));
+    let (dense, _) = noisy_box(150_000, 6);
+    let thinned = det.raw(&dense).unwrap();
+    let sparse = det.raw(&dense[..15_000]).unwrap().subsample;
+    let rel = thinned.subsample as f64 / sparse as f64;
+    assert!((rel - 1.0).abs() < 0.03, "thinned subsample {} against {sparse} for 15k points", thinned.subsample);
+    let full = LearnedDetector::embedded().unwrap().with_thinning(None).unwrap();
+    let unthinned = full.raw(&dense).unwrap();
+    assert!(
+        unthinned.subsample as f64 > 1.1 * thinned.subsample as f64,
+        "{} vs {}",
+        unthinned.subsample,
+        thinned.subsample
+    );
+    assert_eq!(thinned.logits.len(), dense.len(), "every point is answered");
+    // A cloud no larger than the target is not thinned: the same answers as without.
+    let small = &dense[..12_000];
+    assert_eq!(det.raw(small).unwrap(), full.raw(small).unwrap());
+    assert!(LearnedDetector::embedded().unwrap().with_thinning(Some(0)).is_err());
 }
 
 #[test]

@@ -29,7 +29,7 @@ fn bad_names_types_and_ranges_are_explained() {
     assert!(e.contains("unknown operation `smooth`") && e.contains("sharp_features"), "{e}");
     let op = find("sharp_features").unwrap();
     let e = resolve(&op, &[("kk".into(), "3".into())]).unwrap_err().to_string();
-    assert!(e.contains("no parameter `kk`") && e.contains("method, k, threshold, passes"), "{e}");
+    assert!(e.contains("no parameter `kk`") && e.contains("method, k, threshold, passes, thin"), "{e}");
     assert!(matches!(resolve(&op, &[("k".into(), "two".into())]), Err(OpError::BadValue { .. })));
     let e = resolve(&op, &[("k".into(), "2".into())]).unwrap_err().to_string();
     assert!(e.contains("2 is outside [3, 1024]"), "{e}");
@@ -42,7 +42,8 @@ fn bad_names_types_and_ranges_are_explained() {
             ("method", Value::Enum("learned".into())),
             ("k", Value::Int(16)),
             ("threshold", Value::Float(-1.0)),
-            ("passes", Value::Int(1))
+            ("passes", Value::Int(1)),
+            ("thin", Value::Int(-1))
         ]
     );
     let e = resolve(&op, &[("passes".into(), "0".into())]).unwrap_err().to_string();

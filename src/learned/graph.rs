@@ -32,6 +32,31 @@ pub fn voxel_subsample(points: &[[f32; 3]], voxel: f32) -> Result<Vec<usize>, Le
 /// # Errors
 /// A non-positive voxel side.
 pub fn voxel_subsample_pass(points: &[[f32; 3]], voxel: f32, pass: u32) -> Result<Vec<usize>, LearnedError> {
+    voxel_subsample_thinned(points, voxel, pass, 1.0)
+}
+
+/// [`voxel_subsample_pass`] of the cloud thinned to a fraction `keep` of its points: a voxel
+/// is kept when its representative's hash lies in the lowest `keep` of the hash range.
+///
+/// Why: the representative is the voxel's point of smallest hash, so this keeps exactly the
+/// voxels that would be occupied had each point been kept independently with probability
+/// `keep` (hashes are uniform), with the same representative. The result is distributed as the
+/// subsample of a `keep · n`-point sampling of the surface, without drawing it: a dense scan's
+/// subsample then has the voxel occupancy of the clouds the network was trained on (every
+/// voxel of a dense cloud is filled, and that shrinks the graph neighbourhoods; see
+/// [`crate::learned::LearnedDetector::with_thinning`]). `keep ≥ 1` is the plain subsample.
+///
+/// # Errors
+/// A non-positive voxel side, or `keep` not positive.
+pub fn voxel_subsample_thinned(
+    points: &[[f32; 3]],
+    voxel: f32,
+    pass: u32,
+    keep: f64,
+) -> Result<Vec<usize>, LearnedError> {
+    if keep.is_nan() || keep <= 0.0 {
+        return Err(LearnedError::Config(format!("thinning fraction {keep} must be positive")));
+    }
     if !(voxel.is_finite() && voxel > 0.0) {
         return Err(LearnedError::Config(format!("voxel side {voxel} must be positive")));
     }
@@ -49,7 +74,9 @@ pub fn voxel_subsample_pass(points: &[[f32; 3]], voxel: f32, pass: u32) -> Resul
             })
             .or_insert((h, i));
     }
-    let mut out: Vec<usize> = best.into_values().map(|(_, i)| i).collect();
+    // `keep · 2⁶⁴` saturates to u64::MAX for keep ≥ 1.
+    let limit = (keep * u64::MAX as f64) as u64;
+    let mut out: Vec<usize> = best.into_values().filter(|&(h, _)| h <= limit).map(|(_, i)| i).collect();
     out.sort_unstable();
     Ok(out)
 }
@@ -195,6 +222,47 @@ mod tests {
         a.sort();
         b.sort();
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn thinning_is_the_subsample_of_the_kept_points() {
+        // A voxel survives thinning iff one of its points is "drawn" (hash in the lowest `keep`
+        // of the range), and its representative (smallest hash) is then the drawn points'
+        // representative too: brute force, drawing the points and subsampling them.
+        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let pts: Vec<[f32; 3]> = (0..20_000).map(|_| [next(), next(), next() * 0.1]).collect();
+        for (pass, keep) in [(0u32, 0.05), (0, 0.3), (2, 0.05)] {
+            let salt = if pass == 0 { 0 } else { mix64(pass as u64) };
+            let hash = |p: &[f32; 3]| if pass == 0 { point_hash(p) } else { mix64(point_hash(p) ^ salt) };
+            let limit = (keep * u64::MAX as f64) as u64;
+            let drawn: Vec<[f32; 3]> = pts.iter().copied().filter(|p| hash(p) <= limit).collect();
+            let want: Vec<[u32; 3]> = {
+                let mut v: Vec<_> = voxel_subsample_pass(&drawn, 0.02, pass)
+                    .unwrap()
+                    .iter()
+                    .map(|&i| drawn[i].map(f32::to_bits))
+                    .collect();
+                v.sort();
+                v
+            };
+            let mut got: Vec<[u32; 3]> = voxel_subsample_thinned(&pts, 0.02, pass, keep)
+                .unwrap()
+                .iter()
+                .map(|&i| pts[i].map(f32::to_bits))
+                .collect();
+            got.sort();
+            assert_eq!(got, want, "pass {pass}, keep {keep}");
+            let all = voxel_subsample_pass(&pts, 0.02, pass).unwrap().len();
+            assert!(got.len() < all, "thinning to {keep} kept every voxel ({all})");
+        }
+        assert_eq!(voxel_subsample_thinned(&pts, 0.02, 0, 1.0).unwrap(), voxel_subsample(&pts, 0.02).unwrap());
+        assert!(voxel_subsample_thinned(&pts, 0.02, 0, 0.0).is_err());
     }
 
     #[test]

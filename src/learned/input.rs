@@ -13,7 +13,7 @@ use std::collections::HashMap;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use nalgebra::{Matrix3, Vector3};
 
-use super::graph::{Graph, R3_ALPHA, expand, tiles, voxel_subsample_pass};
+use super::graph::{Graph, R3_ALPHA, expand, tiles, voxel_subsample_thinned};
 use super::network::{NetTensors, SfcNet};
 use super::{Backbone, LearnedError, ModelConfig};
 use crate::neighbors::NeighborIndex;
@@ -56,13 +56,27 @@ pub fn subsample_input_pass(
     cfg: &ModelConfig,
     pass: u32,
 ) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+    subsample_input_thinned(points, cfg, pass, 1.0)
+}
+
+/// As [`subsample_input_pass`] on the subsample thinned to a fraction `keep` of the points
+/// (see [`super::graph::voxel_subsample_thinned`]; `keep ≥ 1` does not thin).
+///
+/// # Errors
+/// As [`subsample_input`], or `keep` not positive.
+pub fn subsample_input_thinned(
+    points: &[[f32; 3]],
+    cfg: &ModelConfig,
+    pass: u32,
+    keep: f64,
+) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
     if points.is_empty() {
         return Err(LearnedError::Empty);
     }
     if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
         return Err(LearnedError::NonFinite(i));
     }
-    let picked = voxel_subsample_pass(points, cfg.voxel, pass)?;
+    let picked = voxel_subsample_thinned(points, cfg.voxel, pass, keep)?;
     let inv = 1.0 / cfg.voxel;
     let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
     let index = NeighborIndex::new(&sub)?;
@@ -289,12 +303,29 @@ pub fn infer(
     passes: usize,
     device: &Device,
 ) -> Result<RawOutput, LearnedError> {
+    infer_thinned(net, cfg, points, tile_points, passes, 1.0, device)
+}
+
+/// As [`infer`], each pass on the subsample thinned to a fraction `keep` of the points (see
+/// [`super::graph::voxel_subsample_thinned`]); every point is still answered.
+///
+/// # Errors
+/// As [`infer`], or `keep` not positive.
+pub fn infer_thinned(
+    net: &SfcNet,
+    cfg: &ModelConfig,
+    points: &[[f32; 3]],
+    tile_points: usize,
+    passes: usize,
+    keep: f64,
+    device: &Device,
+) -> Result<RawOutput, LearnedError> {
     if passes == 0 {
         return Err(LearnedError::Config("at least one test-time pass is needed".into()));
     }
-    let mut out = infer_pass(net, cfg, points, tile_points, 0, device)?;
+    let mut out = infer_pass(net, cfg, points, tile_points, 0, keep, device)?;
     for pass in 1..passes {
-        let more = infer_pass(net, cfg, points, tile_points, pass as u32, device)?;
+        let more = infer_pass(net, cfg, points, tile_points, pass as u32, keep, device)?;
         for (a, b) in out.logits.iter_mut().zip(&more.logits) {
             *a += b;
         }
@@ -313,17 +344,19 @@ pub fn infer(
     Ok(out)
 }
 
-/// One pass of [`infer`]: descriptors tile by tile (at most `tile_points` subsample points per
-/// tile before the halo), then the query layer and heads chunk by chunk.
+/// One pass of [`infer_thinned`]: descriptors tile by tile (at most `tile_points` subsample
+/// points per tile before the halo), on the subsample thinned to a fraction `keep` of the
+/// points (1: not thinned), then the query layer and heads chunk by chunk.
 ///
 /// # Errors
-/// As [`infer`].
+/// As [`infer_thinned`].
 pub fn infer_pass(
     net: &SfcNet,
     cfg: &ModelConfig,
     points: &[[f32; 3]],
     tile_points: usize,
     pass: u32,
+    keep: f64,
     device: &Device,
 ) -> Result<RawOutput, LearnedError> {
     let rot = pass_rotation(pass);
@@ -334,7 +367,7 @@ pub fn infer_pass(
         rotated = points.iter().map(|p| rotate(&rot, p)).collect();
         &rotated
     };
-    let (input, index) = subsample_input_pass(points, cfg, pass)?;
+    let (input, index) = subsample_input_thinned(points, cfg, pass, keep)?;
     let m = input.sub.len();
     let width = net.query_width();
     let mut bvals = vec![0f32; m * width];

@@ -215,13 +215,29 @@ pub struct LearnedDetector {
     threshold: f32,
     tile_points: usize,
     passes: usize,
+    thin_to: Option<usize>,
+}
+
+/// Training cloud size assumed for a model whose record names none: the mean of the default
+/// training range (10 000 to 20 000 points).
+pub const DEFAULT_TRAINING_POINTS: usize = 15_000;
+
+/// The mean training cloud size (`--points MIN MAX`) recorded in a model's metadata, or
+/// [`DEFAULT_TRAINING_POINTS`].
+pub fn training_points(meta: &ModelMeta) -> usize {
+    let p = &meta.training["config"]["points"];
+    match (p[0].as_u64(), p[1].as_u64()) {
+        (Some(a), Some(b)) if a > 0 && b >= a => ((a + b) / 2) as usize,
+        _ => DEFAULT_TRAINING_POINTS,
+    }
 }
 
 impl LearnedDetector {
     /// Wraps a network.
     pub fn new(net: SfcNet, meta: ModelMeta, device: Device) -> LearnedDetector {
         let threshold = meta.threshold;
-        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1 }
+        let thin_to = Some(training_points(&meta));
+        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1, thin_to }
     }
 
     /// The model embedded in the library, on the default (flex) device.
@@ -287,6 +303,33 @@ impl LearnedDetector {
         Ok(self)
     }
 
+    /// Sets the cloud size whose voxel occupancy the network sees at most: a cloud of more
+    /// points is subsampled as if `n` of its points had been drawn at random (every point is
+    /// still answered). `None` subsamples every occupied voxel.
+    ///
+    /// The default is the model's mean training cloud size ([`training_points`]). Why: a voxel
+    /// subsample of a dense scan fills every voxel the surface touches, slivers included,
+    /// which no training cloud of 10k–20k points does; its graph neighbourhoods are then
+    /// smaller, and some parts were answered differently (on 20 test parts at 10k and 1M
+    /// points, 16 were within 0.03 in F1 without thinning, 19 with it, at the same mean; see
+    /// the README's density section). [`crate::learned::graph::voxel_subsample_thinned`] says
+    /// why the thinned subsample is distributed as a sparser cloud's.
+    ///
+    /// # Errors
+    /// `Some(0)`.
+    pub fn with_thinning(mut self, n: Option<usize>) -> Result<LearnedDetector, LearnedError> {
+        if n == Some(0) {
+            return Err(LearnedError::Config("thinning to 0 points: pass a positive cloud size, or none".into()));
+        }
+        self.thin_to = n;
+        Ok(self)
+    }
+
+    /// The cloud size [`LearnedDetector::with_thinning`] set (`None`: no thinning).
+    pub fn thinning(&self) -> Option<usize> {
+        self.thin_to
+    }
+
     /// The model's metadata.
     pub fn meta(&self) -> &ModelMeta {
         &self.meta
@@ -302,7 +345,9 @@ impl LearnedDetector {
     /// # Errors
     /// As [`input::infer`].
     pub fn raw(&self, points: &[[f32; 3]]) -> Result<input::RawOutput, LearnedError> {
-        input::infer(&self.net, &self.meta.config, points, self.tile_points, self.passes, &self.device)
+        // keep ≥ 1 (a cloud no larger than the target) does not thin.
+        let keep = self.thin_to.map_or(1.0, |n| n as f64 / points.len().max(1) as f64);
+        input::infer_thinned(&self.net, &self.meta.config, points, self.tile_points, self.passes, keep, &self.device)
     }
 }
 

@@ -65,6 +65,11 @@ pub(crate) struct ModelArgs {
     /// (1: the plain network; N passes take N times as long).
     #[arg(long, default_value_t = 1)]
     passes: usize,
+    /// Learned method: subsample a cloud of more than N points as if N of them had been drawn,
+    /// so the network sees the voxel occupancy it was trained at (every point is still
+    /// answered; default: the model's mean training cloud size; 0: every voxel).
+    #[arg(long, value_name = "N")]
+    thin: Option<usize>,
     /// The CGAL VCM harness for --method vcm (built from benches/cgal_vcm).
     #[arg(long)]
     vcm_bin: Option<PathBuf>,
@@ -161,6 +166,11 @@ impl Method {
                     None => LearnedDetector::embedded_on(dev),
                 }
                 .and_then(|d| d.with_passes(model.passes))
+                .and_then(|d| match model.thin {
+                    Some(0) => d.with_thinning(None),
+                    Some(n) => d.with_thinning(Some(n)),
+                    None => Ok(d),
+                })
                 .map_err(|e| e.to_string())?;
                 match threshold {
                     Some(t) => {
