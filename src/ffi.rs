@@ -71,6 +71,10 @@ pub struct sfcnet_params {
     /// 1, the default, is the plain network; N passes take N times as long). The classic
     /// detector ignores it.
     pub passes: u32,
+    /// Learned detector: a cloud of more points is subsampled for the network as if only this
+    /// many had been drawn, its training density (every point is still answered); -1, the
+    /// default, is the model's mean training cloud size, 0 uses every occupied voxel.
+    pub thin: i64,
 }
 
 /// The result of one detection, owned by the caller (free with `sfcnet_result_free`).
@@ -162,6 +166,7 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
             adaptive_spread: spread,
             skip_non_finite: 1,
             passes: 1,
+            thin: -1,
         };
         // SAFETY: checked non-NULL; the caller guarantees it is writable.
         unsafe { params.write(p) };
@@ -276,6 +281,13 @@ impl Input {
                             format!("params.passes = {} must lie in 1..={max}", p.passes),
                         )
                     })?;
+                let det = match p.thin {
+                    n if n < 0 => det,
+                    0 => det.with_thinning(None).or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
+                    n => det
+                        .with_thinning(Some(usize::try_from(n).unwrap_or(usize::MAX)))
+                        .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
+                };
                 if p.threshold < 0.0 {
                     Box::new(det)
                 } else {

@@ -230,6 +230,22 @@ int main(void) {
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_ERROR_INVALID_ARGUMENT && l2 == NULL);
       CHECK(strstr(sfcnet_last_error(), "params.passes = 0") != NULL);
       lp.passes = 1;
+      /* Thinning: the box is smaller than the model's training clouds (15000 points on
+         average), so the default (-1) and 0 (every voxel) agree exactly; thinning it to 3000
+         points changes the subsample, hence some labels. */
+      CHECK(lp.thin == -1);
+      for (int t = 0; t < 2; t++) {
+        lp.thin = t == 0 ? 0 : 3000;
+        CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_OK && l2 != NULL);
+        if (l2) {
+          const uint8_t *lab2 = sfcnet_result_labels(l2);
+          size_t differ = 0;
+          for (size_t i = 0; i < M; i++) differ += lab[i] != lab2[i];
+          CHECK(t == 0 ? differ == 0 : (differ > 0 && differ * 5 < M));
+          sfcnet_result_free(l2);
+        }
+      }
+      lp.thin = -1;
       sfcnet_result_free(lr);
     }
     lp.threshold = 1.5f;

@@ -78,6 +78,7 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int 
   EXPECT_EQ(det.getPasses(), 1);
   det.setPasses(passes);
   EXPECT_EQ(det.getPasses(), passes);
+  EXPECT_EQ(det.getThin(), -1);
   det.setInputCloud(cloud);
   pcl::Indices sharp;
   det.filter(sharp);

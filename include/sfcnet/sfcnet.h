@@ -120,6 +120,12 @@ typedef struct sfcnet_params {
    detector ignores it.
    */
   uint32_t passes;
+  /*
+   Learned detector: a cloud of more points is subsampled for the network as if only this
+   many had been drawn, its training density (every point is still answered); -1, the
+   default, is the model's mean training cloud size, 0 uses every occupied voxel.
+   */
+  int64_t thin;
 } sfcnet_params;
 
 /*

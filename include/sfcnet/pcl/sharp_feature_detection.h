@@ -51,6 +51,11 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   /// Test-time passes of the learned detector (1 to 16, default 1; N passes, N times the time).
   void setPasses(int n) { params_.passes = static_cast<std::uint32_t>(n); }
   int getPasses() const { return static_cast<int>(params_.passes); }
+  /// Learned detector: clouds of more points are subsampled for the network as if only `n` had
+  /// been drawn, its training density (-1, the default: the model's mean training cloud size;
+  /// 0: every occupied voxel). Every point is still labelled.
+  void setThin(long long n) { params_.thin = static_cast<std::int64_t>(n); }
+  long long getThin() const { return static_cast<long long>(params_.thin); }
   /// All parameters at once.
   const sfcnet_params& getParams() const { return params_; }
   void setParams(const sfcnet_params& p) { params_ = p; }
