@@ -97,6 +97,19 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         });
         pb.inc(1);
     }
+    // Thinning (the default) against every voxel on the largest cloud, which it subsamples.
+    if let (Some(cloud), Some(&n)) = (clouds.last(), sizes.last()) {
+        let full = learned_detector()?.with_thinning(None).map_err(|e| e.to_string())?;
+        let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
+            sfcnet::detect::detect_cloud(cloud, &full).expect("bench learned, --thin 0");
+        });
+        rows.push(Row {
+            what: "learned detector, embedded model, --thin 0 (every voxel)".into(),
+            n,
+            median_ms: t,
+            extra_mib: m,
+        });
+    }
     // The accuracy setting (README, Table 2): four test-time passes at 10k points.
     let four = learned_detector()?.with_passes(4).map_err(|e| e.to_string())?;
     let (t, m) = time(repeat, || {
