@@ -39,9 +39,10 @@
 //! ablation budget hardly larger (validation F1 0.790 against 0.787, from 0.771 without
 //! planes; `docs/learned-design.md`, "Resolution and width"). Training needs that tensor
 //! for the gradient; inference (nothing tracked) fuses the edge term into one host loop per
-//! query instead, which took the 96-channel, shape-feature network with 8 planes from 1.40× to
-//! 1.30× the network without planes at 10k points, and their extra memory from 22 to 1 MiB
-//! (`sfcnet bench --max-points 10000`, the untrained architecture rows, before and after).
+//! query instead, which took the 96-channel, shape-feature network with 8 planes from 1.64×
+//! (136.1 against 82.9 ms) to 1.14× (91.6 against 80.1 ms) the network without planes at 10k
+//! points, and their extra memory from 22 to 1 MiB (`sfcnet bench`, the untrained architecture
+//! rows, quiet runs before and after).
 
 use burn::module::{Module, Param};
 use burn::nn::{LayerNorm, LayerNormConfig};
