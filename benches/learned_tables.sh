@@ -3,7 +3,7 @@
 # (data/test: `sfcnet data synth --count 200 --seed 3 --out data/test`), with the embedded model.
 # Writes markdown to OUT (default target/tables/) and prints it. Needs the CGAL VCM harness:
 #   cmake -S benches/cgal_vcm -B target/cgal_vcm && cmake --build target/cgal_vcm
-# Usage: [METHODS=learned,classic,vcm] [MODEL=M.sfm] [PASSES=N] benches/learned_tables.sh [TEST_DIR] [OUT]
+# Usage: [METHODS=learned,classic,vcm] [MODEL=M.sfm] [PASSES=N] [REFINE=false] benches/learned_tables.sh [TEST_DIR] [OUT]
 # METHODS=learned MODEL=candidate.sfm re-measures only a candidate model's rows (the classic and
 # VCM rows do not depend on it, and every evaluation is seeded).
 set -euo pipefail
@@ -13,7 +13,7 @@ mkdir -p "$out"
 bin=target/release/sfcnet
 vcm=target/cgal_vcm/sfcnet_vcm
 methods=${METHODS:-learned,classic,vcm}
-model="${MODEL:+--model $MODEL} ${PASSES:+--passes $PASSES}"
+model="${MODEL:+--model $MODEL} ${PASSES:+--passes $PASSES} ${REFINE:+--refine $REFINE}"
 
 # Table 2 (noise 0.01, d_max 0.03): learned, classic, CGAL VCM and the two reference rows, with
 # the primitive table (Figure 8) for the first method, learned; then robustness: noise at

@@ -75,6 +75,10 @@ pub struct sfcnet_params {
     /// many had been drawn, its training density (every point is still answered); -1, the
     /// default, is the model's mean training cloud size, 0 uses every occupied voxel.
     pub thin: i64,
+    /// Learned detector: non-zero (the default) re-decides each label as the distance test it
+    /// is defined by, against the crease lines of the consolidated points; zero keeps the
+    /// network's probability alone.
+    pub refine: i32,
 }
 
 /// The result of one detection, owned by the caller (free with `sfcnet_result_free`).
@@ -167,6 +171,7 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
             skip_non_finite: 1,
             passes: 1,
             thin: -1,
+            refine: 1,
         };
         // SAFETY: checked non-NULL; the caller guarantees it is writable.
         unsafe { params.write(p) };
@@ -288,6 +293,9 @@ impl Input {
                         .with_thinning(Some(usize::try_from(n).unwrap_or(usize::MAX)))
                         .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
                 };
+                let det = det
+                    .with_refinement((p.refine != 0).then(crate::learned::refine::Refinement::default))
+                    .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?;
                 if p.threshold < 0.0 {
                     Box::new(det)
                 } else {

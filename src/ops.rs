@@ -284,6 +284,13 @@ fn detection_params() -> Vec<ParamSpec> {
             default: Value::Int(-1),
             help: "Learned method: a cloud of more points is subsampled for the network as if this many had been drawn (its training density; every point is still answered); -1: the model's mean training cloud size, 0: every voxel.",
         },
+        ParamSpec {
+            name: "refine",
+            human: "Refine labels by crease distance",
+            kind: ParamType::Bool,
+            default: Value::Bool(true),
+            help: "Learned method: re-decide each label as the distance test it is defined by, against the crease lines of the consolidated points (false: the network's probability alone).",
+        },
     ]
 }
 
@@ -620,6 +627,10 @@ fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::D
             n if n < 0 => Ok(d),
             0 => d.with_thinning(None),
             n => d.with_thinning(Some(n as usize)),
+        })
+        .and_then(|d| {
+            let on = matches!(get(values, "refine"), Value::Bool(true));
+            d.with_refinement(on.then(crate::learned::refine::Refinement::default))
         })
         .map_err(|e| e.to_string())?;
     if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }

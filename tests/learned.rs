@@ -797,6 +797,34 @@ fn same_part_at_two_densities_gets_the_same_creases() {
 }
 
 #[test]
+fn refinement_labels_the_band_better_than_the_probability_alone() {
+    // The refinement re-decides labels by distance to the consolidated creases; on synthetic
+    // test-split parts its labels must agree better with the oracle's (mean F1 over four
+    // parts; the README measures 200), and its consolidated points must not lie farther from
+    // the true curves (PtF).
+    let on = LearnedDetector::embedded().unwrap();
+    assert_eq!(on.refinement(), Some(sfcnet::learned::refine::Refinement::default()));
+    let off = LearnedDetector::embedded().unwrap().with_refinement(None).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (mut f1, mut ptf) = ([0.0f64; 2], [0.0f64; 2]);
+    for i in 0..4 {
+        let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, i), &Default::default());
+        sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
+        let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
+        let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+        let p = sfcnet::eval::prepare(&obj, &gt, i, &Default::default()).unwrap();
+        for (k, det) in [&off, &on].into_iter().enumerate() {
+            let f = sfcnet::detect::detect_cloud(&p.points, det).unwrap();
+            let r = sfcnet::eval::score(&p, &f.detection.sharp, &f.consolidated, 0.0);
+            f1[k] += r.labels.f1 / 4.0;
+            ptf[k] += r.ptf.unwrap() / 4.0;
+        }
+    }
+    assert!(f1[1] > f1[0] + 0.003, "F1 without / with the refinement: {f1:?}");
+    assert!(ptf[1] < ptf[0] * 1.02, "PtF without / with the refinement: {ptf:?}");
+}
+
+#[test]
 fn backends_agree_on_the_embedded_model() {
     let devs = backends();
     if devs.len() < 2 {

@@ -69,7 +69,8 @@ fn meshlab_layout_is_read() {
             ("k", Value::Int(24)),
             ("threshold", Value::Float(0.2)),
             ("passes", Value::Int(1)),
-            ("thin", Value::Int(-1))
+            ("thin", Value::Int(-1)),
+            ("refine", Value::Bool(true))
         ]
     );
 }

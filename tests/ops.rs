@@ -43,7 +43,8 @@ fn bad_names_types_and_ranges_are_explained() {
             ("k", Value::Int(16)),
             ("threshold", Value::Float(-1.0)),
             ("passes", Value::Int(1)),
-            ("thin", Value::Int(-1))
+            ("thin", Value::Int(-1)),
+            ("refine", Value::Bool(true))
         ]
     );
     let e = resolve(&op, &[("passes".into(), "0".into())]).unwrap_err().to_string();

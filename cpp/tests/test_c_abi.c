@@ -246,6 +246,26 @@ int main(void) {
         }
       }
       lp.thin = -1;
+      /* Refinement off: the labels are the network's probabilities above one threshold (every
+         sharp point scores above every smooth one); on (the default), a few labels differ. */
+      CHECK(lp.refine == 1);
+      lp.refine = 0;
+      CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_OK && l2 != NULL);
+      if (l2) {
+        const uint8_t *lab2 = sfcnet_result_labels(l2);
+        const float *sc2 = sfcnet_result_scores(l2);
+        float min_sharp = 2.0f, max_smooth = -1.0f;
+        size_t differ = 0;
+        for (size_t i = 0; i < M; i++) {
+          differ += lab[i] != lab2[i];
+          if (lab2[i]) min_sharp = fminf(min_sharp, sc2[i]);
+          else max_smooth = fmaxf(max_smooth, sc2[i]);
+        }
+        CHECK(min_sharp > max_smooth);
+        CHECK(differ > 0 && differ * 10 < M);
+        sfcnet_result_free(l2);
+      }
+      lp.refine = 1;
       sfcnet_result_free(lr);
     }
     lp.threshold = 1.5f;

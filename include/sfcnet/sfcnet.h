@@ -126,6 +126,12 @@ typedef struct sfcnet_params {
    default, is the model's mean training cloud size, 0 uses every occupied voxel.
    */
   int64_t thin;
+  /*
+   Learned detector: non-zero (the default) re-decides each label as the distance test it
+   is defined by, against the crease lines of the consolidated points; zero keeps the
+   network's probability alone.
+   */
+  int32_t refine;
 } sfcnet_params;
 
 /*

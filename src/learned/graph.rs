@@ -90,6 +90,17 @@ fn grid_offset(pass: u32) -> [f32; 3] {
     R3_ALPHA.map(|a| (pass as f64 * a).fract() as f32)
 }
 
+/// Salt of [`point_kept`], so that the points it keeps are independent of the voxel
+/// representatives the same fraction keeps.
+const KEEP_SALT: u64 = 0x5fc7_e7a9_3b1d_42c1;
+
+/// Whether point `p` survives thinning a cloud to the fraction `keep` of its points: its salted
+/// coordinate hash lies in the lowest `keep` of the range (so each point is kept with
+/// probability `keep`, deterministically). `keep ≥ 1` keeps every point.
+pub(crate) fn point_kept(p: &[f32; 3], keep: f64) -> bool {
+    keep >= 1.0 || mix64(point_hash(p) ^ KEEP_SALT) <= (keep * u64::MAX as f64) as u64
+}
+
 /// A 64-bit mix (splitmix64 finaliser) of a point's coordinate bits.
 fn point_hash(p: &[f32; 3]) -> u64 {
     let mut x = (p[0].to_bits() as u64) ^ ((p[1].to_bits() as u64) << 21) ^ ((p[2].to_bits() as u64) << 42);

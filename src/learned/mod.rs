@@ -16,6 +16,7 @@ pub mod input;
 pub mod loss;
 pub mod network;
 pub mod plot;
+pub mod refine;
 pub mod train;
 
 use std::path::Path;
@@ -216,11 +217,24 @@ pub struct LearnedDetector {
     tile_points: usize,
     passes: usize,
     thin_to: Option<usize>,
+    refine: Option<refine::Refinement>,
 }
 
 /// Training cloud size assumed for a model whose record names none: the mean of the default
 /// training range (10 000 to 20 000 points).
 pub const DEFAULT_TRAINING_POINTS: usize = 15_000;
+
+/// Band half-width assumed for a model whose record names none (the training default).
+pub const DEFAULT_TRAINING_D_MAX: f32 = 0.03;
+
+/// The band half-width `d_max` (normalised units) a model was trained to label, from its
+/// metadata, or [`DEFAULT_TRAINING_D_MAX`].
+pub fn training_d_max(meta: &ModelMeta) -> f32 {
+    match meta.training["config"]["d_max"].as_f64() {
+        Some(d) if d.is_finite() && d > 0.0 => d as f32,
+        _ => DEFAULT_TRAINING_D_MAX,
+    }
+}
 
 /// The mean training cloud size (`--points MIN MAX`) recorded in a model's metadata, or
 /// [`DEFAULT_TRAINING_POINTS`].
@@ -237,7 +251,8 @@ impl LearnedDetector {
     pub fn new(net: SfcNet, meta: ModelMeta, device: Device) -> LearnedDetector {
         let threshold = meta.threshold;
         let thin_to = Some(training_points(&meta));
-        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1, thin_to }
+        let refine = Some(refine::Refinement::default());
+        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1, thin_to, refine }
     }
 
     /// The model embedded in the library, on the default (flex) device.
@@ -325,6 +340,26 @@ impl LearnedDetector {
         Ok(self)
     }
 
+    /// Sets the band refinement ([`refine::refine_labels`]): the labels re-decided as the
+    /// distance test they are defined by, against the crease lines of the consolidated
+    /// points. On by default with [`refine::Refinement::default`]; `None` labels by the
+    /// network's probability alone.
+    ///
+    /// # Errors
+    /// Invalid settings ([`refine::Refinement::validate`]).
+    pub fn with_refinement(mut self, r: Option<refine::Refinement>) -> Result<LearnedDetector, LearnedError> {
+        if let Some(r) = &r {
+            r.validate()?;
+        }
+        self.refine = r;
+        Ok(self)
+    }
+
+    /// The refinement [`LearnedDetector::with_refinement`] set (`None`: off).
+    pub fn refinement(&self) -> Option<refine::Refinement> {
+        self.refine
+    }
+
     /// The cloud size [`LearnedDetector::with_thinning`] set (`None`: no thinning).
     pub fn thinning(&self) -> Option<usize> {
         self.thin_to
@@ -345,9 +380,44 @@ impl LearnedDetector {
     /// # Errors
     /// As [`input::infer`].
     pub fn raw(&self, points: &[[f32; 3]]) -> Result<input::RawOutput, LearnedError> {
-        // keep ≥ 1 (a cloud no larger than the target) does not thin.
-        let keep = self.thin_to.map_or(1.0, |n| n as f64 / points.len().max(1) as f64);
-        input::infer_thinned(&self.net, &self.meta.config, points, self.tile_points, self.passes, keep, &self.device)
+        input::infer_thinned(
+            &self.net,
+            &self.meta.config,
+            points,
+            self.tile_points,
+            self.passes,
+            self.keep(points),
+            &self.device,
+        )
+    }
+
+    /// The fraction of a cloud's points thinning keeps (≥ 1: a cloud no larger than the target).
+    fn keep(&self, points: &[[f32; 3]]) -> f64 {
+        self.thin_to.map_or(1.0, |n| n as f64 / points.len().max(1) as f64)
+    }
+
+    /// Labels and displacements of normalised points: the network, then the refinement.
+    ///
+    /// # Errors
+    /// As [`input::infer`].
+    pub fn detect_normalized(&self, points: &[[f32; 3]]) -> Result<Detection, LearnedError> {
+        let raw = self.raw(points)?;
+        let mut det = detection_of(&raw, self.threshold);
+        if let Some(r) = &self.refine {
+            let d_max = training_d_max(&self.meta);
+            let refined = refine::refine_labels(
+                points,
+                &det.score,
+                &raw.displacement,
+                self.threshold,
+                d_max,
+                self.keep(points),
+                r,
+            )?;
+            det.sharp = refined.sharp;
+            det.displacement = refined.displacement;
+        }
+        Ok(det)
     }
 }
 
@@ -370,7 +440,6 @@ impl Detector for LearnedDetector {
     }
 
     fn detect(&self, points: &[[f32; 3]]) -> Result<Detection, DetectError> {
-        let raw = self.raw(points)?;
-        Ok(detection_of(&raw, self.threshold))
+        Ok(self.detect_normalized(points)?)
     }
 }

@@ -45,6 +45,10 @@ class SharpFeatureConsolidation : public pcl::Filter<PointT> {
   /// 0: every occupied voxel). Every point is still labelled.
   void setThin(long long n) { params_.thin = static_cast<std::int64_t>(n); }
   long long getThin() const { return static_cast<long long>(params_.thin); }
+  /// Learned detector: re-decide each label as the distance test it is defined by, against the
+  /// crease lines of the consolidated points (default true; false: the network's probability).
+  void setRefine(bool on) { params_.refine = on ? 1 : 0; }
+  bool getRefine() const { return params_.refine != 0; }
   /// Whether smooth points are part of the output.
   void setKeepSmooth(bool keep) { keep_smooth_ = keep; }
   bool getKeepSmooth() const { return keep_smooth_; }

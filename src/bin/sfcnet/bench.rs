@@ -110,6 +110,21 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
             extra_mib: m,
         });
     }
+    // The band refinement's cost: the network alone on the smallest and the largest cloud.
+    let alone = learned_detector()?.with_refinement(None).map_err(|e| e.to_string())?;
+    let ends: Vec<usize> = if sizes.len() > 1 { vec![0, sizes.len() - 1] } else { vec![0] };
+    for i in ends {
+        let n = sizes[i];
+        let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
+            sfcnet::detect::detect_cloud(&clouds[i], &alone).expect("bench learned, --refine false");
+        });
+        rows.push(Row {
+            what: "learned detector, embedded model, --refine false (the network alone)".into(),
+            n,
+            median_ms: t,
+            extra_mib: m,
+        });
+    }
     // The accuracy setting (README, Table 2): four test-time passes at 10k points.
     let four = learned_detector()?.with_passes(4).map_err(|e| e.to_string())?;
     let (t, m) = time(repeat, || {

@@ -22,6 +22,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use sfcnet::detect::{ClassicDetector, ClassicParams, Detector, Threshold, detect_cloud};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
 use sfcnet::learned::LearnedDetector;
+use sfcnet::learned::refine::Refinement;
 
 #[derive(Parser)]
 #[command(
@@ -70,6 +71,10 @@ pub(crate) struct ModelArgs {
     /// answered; default: the model's mean training cloud size; 0: every voxel).
     #[arg(long, value_name = "N")]
     thin: Option<usize>,
+    /// Learned method: re-decide each label as the distance test it is defined by, against the
+    /// crease lines of the consolidated points (false: the network's probability alone).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set, value_name = "BOOL")]
+    refine: bool,
     /// The CGAL VCM harness for --method vcm (built from benches/cgal_vcm).
     #[arg(long)]
     vcm_bin: Option<PathBuf>,
@@ -171,6 +176,7 @@ impl Method {
                     Some(n) => d.with_thinning(Some(n)),
                     None => Ok(d),
                 })
+                .and_then(|d| d.with_refinement(model.refine.then(Refinement::default)))
                 .map_err(|e| e.to_string())?;
                 match threshold {
                     Some(t) => {
