@@ -7,12 +7,16 @@
 //! the confident neighbours, taken together, locate the crease itself. The refinement therefore
 //! keeps the logit as a gate and re-decides the label as the distance test the label is defined
 //! by: a point is sharp when its distance to the crease lines of the nearest consolidated
-//! points is at most `d_max`. Measured in the README ("Band refinement").
+//! points is at most `d_max`. Measured in the README ("Band refinement"); every setting's
+//! ablation is in `docs/learned-design.md`.
 //!
 //! The crease line of a consolidated point (a *target*) is the principal axis of the targets
 //! within `radius · d_max` of it; a point's distance to the crease is the median of its
 //! distances to the lines of its `votes` nearest targets within that radius, so that at a
 //! corner the lines of the crease the point is nearest to decide, not a fit across two creases.
+//! Where the deciding line's targets scatter (the network is unsure of that crease) the
+//! network's own answer stands; a point under the threshold joins the band only if its own end
+//! point lies on the line (so the fringe of a confident false detection does not grow).
 //!
 //! Density: a dense scan has many more targets per ball than a training cloud. The targets are
 //! thinned with the same fraction as the network's subsample (each point kept when a hash of its
@@ -47,8 +51,10 @@ pub struct Refinement {
 
 impl Default for Refinement {
     /// Radius 2 `d_max` (a crease segment about as long as the band is wide on each side), gate
-    /// half the model's threshold, 7 votes, at least 3 targets. Chosen on the validation split
-    /// from a small grid (radius 1–4, gate 0.25–1, votes 1/7/15); README, "Band refinement".
+    /// half the model's threshold, 7 votes, at least 2 targets, spread 0.3 `d_max`, agreement
+    /// 0.25 `d_max`. Chosen on the validation split from a small grid (radius 1–4, gate 0.25
+    /// and 0.5, votes 7 and 15, targets 1–3, spread 0.2–0.5, agreement 0.25 and 0.5), listed
+    /// in `docs/learned-design.md`, "Band refinement".
     fn default() -> Refinement {
         Refinement { radius: 2.0, gate: 0.5, votes: 7, min_targets: 2, max_spread: 0.3, agree: 0.25 }
     }
@@ -58,7 +64,8 @@ impl Refinement {
     /// Checks that every setting is usable.
     ///
     /// # Errors
-    /// A radius or gate that is not finite and positive, or zero votes or targets.
+    /// A radius or spread that is not finite and positive, a gate or agreement that is negative
+    /// or not finite, or zero votes or targets.
     pub fn validate(&self) -> Result<(), LearnedError> {
         if !(self.radius.is_finite() && self.radius > 0.0) {
             return Err(LearnedError::Config(format!("refinement radius {} must be positive", self.radius)));
