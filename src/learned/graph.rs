@@ -277,6 +277,25 @@ mod tests {
     }
 
     #[test]
+    fn kept_points_are_the_fraction_asked_for_and_independent_of_the_representatives() {
+        // The refinement thins its targets with `point_kept`: about `keep` of the points, the
+        // same ones every time, every point for keep >= 1, and not the voxel representatives
+        // thinning picks (those are the smallest hashes, a salted hash is independent of them).
+        let pts: Vec<[f32; 3]> = (0..50_000u32)
+            .map(|i| [(i % 97) as f32 * 0.013, (i / 97 % 89) as f32 * 0.017, (i / 8633) as f32 * 0.11])
+            .collect();
+        for keep in [0.02, 0.1, 0.5] {
+            let kept = pts.iter().filter(|p| point_kept(p, keep)).count() as f64 / pts.len() as f64;
+            // Binomial standard deviation at n = 50 000 is at most 0.0023.
+            assert!((kept - keep).abs() < 0.01, "kept {kept} of the points for keep {keep}");
+        }
+        assert!(pts.iter().all(|p| point_kept(p, 1.0)));
+        let reps = voxel_subsample_thinned(&pts, 0.05, 0, 0.1).unwrap();
+        let both = reps.iter().filter(|&&i| point_kept(&pts[i], 0.1)).count() as f64 / reps.len() as f64;
+        assert!((both - 0.1).abs() < 0.05, "{both} of the thinned representatives are kept targets");
+    }
+
+    #[test]
     fn a_later_pass_takes_one_point_per_shifted_voxel() {
         let mut rng = 0x2545_f491_4f6c_dd1du64;
         let mut next = || {
