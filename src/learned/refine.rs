@@ -156,15 +156,15 @@ pub fn refine_labels(
     }
     let index = NeighborIndex::new(&targets).map_err(|e| LearnedError::Config(format!("refinement targets: {e}")))?;
     let radius = settings.radius * d_max;
+    let r2 = radius * radius;
     let lines: Vec<Line> = targets
         .par_iter()
         .map(|t| {
-            let near = index.radius(t, radius).unwrap_or_default();
-            Line::fit(t, near.iter().map(|&(k, _)| &targets[k as usize]))
+            let near = index.knn_one(t, LINE_TARGETS).into_iter().filter(|&(_, d2)| d2 <= r2);
+            Line::fit(t, near.map(|(k, _)| &targets[k as usize]))
         })
         .collect();
     let gate = settings.gate * threshold;
-    let r2 = radius * radius;
     let max_spread = settings.max_spread * d_max;
     let agree = settings.agree * d_max;
     let out: Vec<Option<[f32; 3]>> = points
@@ -211,6 +211,11 @@ pub fn refine_labels(
     let displacement = out.into_iter().map(|o| o.unwrap_or([0.0; 3])).collect();
     Ok(Refined { sharp, displacement })
 }
+
+/// Most targets a line is fitted to (the nearest within the radius). A training-density cloud
+/// has far fewer in a ball of 2 `d_max`; the cap bounds the cost when thinning is off on a dense
+/// scan (every sharp point a target), where a few dozen nearest already fix the line.
+pub const LINE_TARGETS: usize = 64;
 
 /// The refinement's answer.
 #[derive(Debug, Clone, PartialEq)]
@@ -277,32 +282,36 @@ mod tests {
     #[test]
     fn points_are_labelled_by_their_distance_to_a_tilted_crease() {
         // A crease along (1, 2, 2)/3; targets slightly scattered across it, probes at known
-        // distances in a perpendicular direction.
+        // distances in a perpendicular direction. Sparse targets (12 per ball) and dense ones
+        // (240 per ball, beyond LINE_TARGETS) give the same labels.
         let u = [1.0f32 / 3.0, 2.0 / 3.0, 2.0 / 3.0];
         let perp = [2.0f32 / 3.0, 1.0 / 3.0, -2.0 / 3.0];
-        let mut pts = Vec::new();
-        for i in 0..60 {
-            let t = -0.3 + i as f32 * 0.01;
-            let wobble = if i % 2 == 0 { 0.002 } else { -0.002 };
-            pts.push([0, 1, 2].map(|a| u[a] * t + perp[a] * wobble));
-        }
-        let n_targets = pts.len();
-        let probes = [0.0f32, 0.01, 0.025, 0.029, 0.031, 0.04, 0.08];
-        let mut disp = vec![[0.0; 3]; n_targets];
-        for &d in &probes {
-            pts.push([0, 1, 2].map(|a| u[a] * 0.05 + perp[a] * d));
-            disp.push(perp.map(|c| -c * d));
-        }
-        let mut score = vec![0.95; n_targets];
-        score.extend(vec![0.3; probes.len()]);
-        let sharp = refine_labels(&pts, &score, &disp, 0.4, 0.03, 1.0, &Refinement::default()).unwrap().sharp;
-        for (j, &d) in probes.iter().enumerate() {
-            let q = pts[n_targets + j];
-            let truth = line_distance(q, [0.0; 3], u);
-            assert!((truth - d).abs() < 1e-5);
-            // 0.029 and 0.031 straddle d_max by less than the targets' wobble: skip them.
-            if (truth - 0.03).abs() > 0.003 {
-                assert_eq!(sharp[n_targets + j], truth <= 0.03, "probe at {d}");
+        for spacing in [0.01f32, 0.0005] {
+            let mut pts = Vec::new();
+            let n = (0.6 / spacing) as usize;
+            for i in 0..n {
+                let t = -0.3 + i as f32 * spacing;
+                let wobble = if i % 2 == 0 { 0.002 } else { -0.002 };
+                pts.push([0, 1, 2].map(|a| u[a] * t + perp[a] * wobble));
+            }
+            let n_targets = pts.len();
+            let probes = [0.0f32, 0.01, 0.025, 0.029, 0.031, 0.04, 0.08];
+            let mut disp = vec![[0.0; 3]; n_targets];
+            for &d in &probes {
+                pts.push([0, 1, 2].map(|a| u[a] * 0.05 + perp[a] * d));
+                disp.push(perp.map(|c| -c * d));
+            }
+            let mut score = vec![0.95; n_targets];
+            score.extend(vec![0.3; probes.len()]);
+            let sharp = refine_labels(&pts, &score, &disp, 0.4, 0.03, 1.0, &Refinement::default()).unwrap().sharp;
+            for (j, &d) in probes.iter().enumerate() {
+                let q = pts[n_targets + j];
+                let truth = line_distance(q, [0.0; 3], u);
+                assert!((truth - d).abs() < 1e-5);
+                // 0.029 and 0.031 straddle d_max by less than the targets' wobble: skip them.
+                if (truth - 0.03).abs() > 0.003 {
+                    assert_eq!(sharp[n_targets + j], truth <= 0.03, "probe at {d}, spacing {spacing}");
+                }
             }
         }
     }
