@@ -68,7 +68,7 @@ pub struct sfcnet_params {
     /// users expect of organised clouds. Zero: such a point is an error.
     pub skip_non_finite: i32,
     /// Test-time passes of the learned detector, averaged over turned views on shifted voxel grids (1 to 16;
-    /// 1, the default, is the plain network; N passes take N times as long). The classic
+    /// the default is 2; 1 is the plain network, twice as fast; N passes take N times as long). The classic
     /// detector ignores it.
     pub passes: u32,
     /// Learned detector: a cloud of more points is subsampled for the network as if only this
@@ -169,7 +169,7 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
             adaptive_floor: floor,
             adaptive_spread: spread,
             skip_non_finite: 1,
-            passes: 1,
+            passes: crate::learned::DEFAULT_PASSES as u32,
             thin: -1,
             refine: 1,
         };

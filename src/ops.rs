@@ -274,7 +274,7 @@ fn detection_params() -> Vec<ParamSpec> {
             name: "passes",
             human: "Test-time passes",
             kind: ParamType::Int { min: 1, max: crate::learned::MAX_PASSES as i64 },
-            default: Value::Int(1),
+            default: Value::Int(crate::learned::DEFAULT_PASSES as i64),
             help: "Learned method: runs of the network on turned views and shifted voxel grids, averaged (N passes take N times as long; the classic method ignores it).",
         },
         ParamSpec {

@@ -296,6 +296,13 @@ fn test_time_passes_refine_the_same_answer() {
         read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
     };
     let (one, three) = (labels("1"), labels("3"));
+    // The default is two passes (`learned::DEFAULT_PASSES`), not the plain network.
+    let default = d.path().join("default.ply");
+    let st = sfcnet().args(["detect", EXAMPLE, "-q", "-o"]).arg(&default).output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let default = read_cloud(&default, None).unwrap().attribute("sharp").unwrap().to_f64();
+    assert_eq!(default, labels("2"), "the default is --passes 2");
+    assert_ne!(default, one, "the default is not --passes 1");
     let sharp = |v: &[f64]| v.iter().filter(|&&s| s == 1.0).count();
     assert!(sharp(&three) > 100 && sharp(&three) < three.len() / 2, "{}", sharp(&three));
     // An average over shifted grids changes only uncertain points, near the label boundary.

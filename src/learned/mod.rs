@@ -180,6 +180,15 @@ pub const DEFAULT_VOXEL: f32 = 0.045;
 /// Most test-time passes [`LearnedDetector::with_passes`] accepts (more only costs time).
 pub const MAX_PASSES: usize = 16;
 
+/// Test-time passes of a detector built without [`LearnedDetector::with_passes`], and of every
+/// interface's default (CLI, operations, C ABI, PCL filters).
+///
+/// Two, not one: the second pass (a turned view on a shifted voxel grid) raises test F1 from
+/// 88.1 to 89.2 and lowers PtF from 1.23 to 1.11 ×10⁻² (README, Table 2), and two passes at
+/// 10k points still fit the 0.15 s (README benchmark); more passes gain less each and
+/// would not fit. `with_passes(1)` is the plain network, twice as fast.
+pub const DEFAULT_PASSES: usize = 2;
+
 /// Default number of subsample points per tile (before the halo).
 pub const DEFAULT_TILE_POINTS: usize = 60_000;
 
@@ -252,7 +261,16 @@ impl LearnedDetector {
         let threshold = meta.threshold;
         let thin_to = Some(training_points(&meta));
         let refine = Some(refine::Refinement::default());
-        LearnedDetector { net, meta, device, threshold, tile_points: DEFAULT_TILE_POINTS, passes: 1, thin_to, refine }
+        LearnedDetector {
+            net,
+            meta,
+            device,
+            threshold,
+            tile_points: DEFAULT_TILE_POINTS,
+            passes: DEFAULT_PASSES,
+            thin_to,
+            refine,
+        }
     }
 
     /// The model embedded in the library, on the default (flex) device.
@@ -306,7 +324,7 @@ impl LearnedDetector {
     }
 
     /// Sets the number of test-time passes, each on a turned view and a shifted voxel grid, whose outputs are
-    /// averaged (1, the default, is the plain network; `n` passes cost `n`× the time).
+    /// averaged (1 is the plain network, [`DEFAULT_PASSES`] the default; `n` passes cost `n`× the time).
     ///
     /// # Errors
     /// Zero passes, or more than [`MAX_PASSES`].

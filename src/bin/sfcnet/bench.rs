@@ -110,20 +110,26 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
             extra_mib: m,
         });
     }
-    // The band refinement's cost: the network alone on the smallest and the largest cloud.
-    let alone = learned_detector()?.with_refinement(None).map_err(|e| e.to_string())?;
+    // Variants on the smallest and the largest cloud: the network alone (the band refinement's
+    // cost), and one pass (the plain network) against the default's two.
+    let variants = [
+        (learned_detector()?.with_refinement(None).map_err(|e| e.to_string())?, "--refine false (the network alone)"),
+        (learned_detector()?.with_passes(1).map_err(|e| e.to_string())?, "--passes 1 (the plain network)"),
+    ];
     let ends: Vec<usize> = if sizes.len() > 1 { vec![0, sizes.len() - 1] } else { vec![0] };
-    for i in ends {
-        let n = sizes[i];
-        let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
-            sfcnet::detect::detect_cloud(&clouds[i], &alone).expect("bench learned, --refine false");
-        });
-        rows.push(Row {
-            what: "learned detector, embedded model, --refine false (the network alone)".into(),
-            n,
-            median_ms: t,
-            extra_mib: m,
-        });
+    for (det, label) in &variants {
+        for &i in &ends {
+            let n = sizes[i];
+            let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
+                sfcnet::detect::detect_cloud(&clouds[i], det).expect("bench learned variant");
+            });
+            rows.push(Row {
+                what: format!("learned detector, embedded model, {label}"),
+                n,
+                median_ms: t,
+                extra_mib: m,
+            });
+        }
     }
     // The accuracy setting (README, Table 2): four test-time passes at 10k points.
     let four = learned_detector()?.with_passes(4).map_err(|e| e.to_string())?;

@@ -63,8 +63,8 @@ pub(crate) struct ModelArgs {
     #[arg(long, default_value = "flex")]
     backend: String,
     /// Test-time passes of the learned method, each on a turned view and a shifted voxel grid, averaged
-    /// (1: the plain network; N passes take N times as long).
-    #[arg(long, default_value_t = 1)]
+    /// (1: the plain network, twice as fast as the default; N passes take N times as long).
+    #[arg(long, default_value_t = sfcnet::learned::DEFAULT_PASSES)]
     passes: usize,
     /// Learned method: subsample a cloud of more than N points as if N of them had been drawn,
     /// so the network sees the voxel occupancy it was trained at (every point is still
