@@ -323,25 +323,44 @@ pub fn infer_thinned(
     if passes == 0 {
         return Err(LearnedError::Config("at least one test-time pass is needed".into()));
     }
-    let mut out = infer_pass(net, cfg, points, tile_points, 0, keep, device)?;
-    for pass in 1..passes {
-        let more = infer_pass(net, cfg, points, tile_points, pass as u32, keep, device)?;
-        for (a, b) in out.logits.iter_mut().zip(&more.logits) {
-            *a += b;
+    let run = |pass: usize| infer_pass(net, cfg, points, tile_points, pass as u32, keep, device);
+    // One pass keeps only about one of the two cores busy (small tensors, host-side graphs), so
+    // the passes of a cloud of moderate size run side by side; a larger cloud's run one after
+    // another, each added as it ends, so that peak memory stays one pass's. Either way they are
+    // summed in pass order, so the answer is the same.
+    let mut out = if passes > 1 && points.len() <= PARALLEL_PASSES_MAX_POINTS {
+        use rayon::prelude::*;
+        let all: Vec<RawOutput> = (0..passes).into_par_iter().map(run).collect::<Result<_, _>>()?;
+        let mut all = all.into_iter();
+        let mut out = all.next().ok_or_else(|| LearnedError::Config("no test-time pass ran".into()))?;
+        all.for_each(|m| add_pass(&mut out, &m));
+        out
+    } else {
+        let mut out = run(0)?;
+        for pass in 1..passes {
+            add_pass(&mut out, &run(pass)?);
         }
-        for (a, b) in out.displacement.iter_mut().zip(&more.displacement) {
-            for c in 0..3 {
-                a[c] += b[c];
-            }
-        }
-        out.tiles += more.tiles;
-    }
+        out
+    };
     if passes > 1 {
         let inv = 1.0 / passes as f32;
         out.logits.iter_mut().for_each(|l| *l *= inv);
         out.displacement.iter_mut().for_each(|d| *d = d.map(|c| c * inv));
     }
     Ok(out)
+}
+
+/// Adds pass `more`'s logits and displacements to `out`'s.
+fn add_pass(out: &mut RawOutput, more: &RawOutput) {
+    for (a, b) in out.logits.iter_mut().zip(&more.logits) {
+        *a += b;
+    }
+    for (a, b) in out.displacement.iter_mut().zip(&more.displacement) {
+        for c in 0..3 {
+            a[c] += b[c];
+        }
+    }
+    out.tiles += more.tiles;
 }
 
 /// One pass of [`infer_thinned`]: descriptors tile by tile (at most `tile_points` subsample
@@ -446,6 +465,10 @@ fn rotate(r: &Matrix3<f32>, p: &[f32; 3]) -> [f32; 3] {
     let v = r * Vector3::new(p[0], p[1], p[2]);
     [v.x, v.y, v.z]
 }
+
+/// Largest cloud whose test-time passes run side by side ([`infer_thinned`]); above it they run
+/// one after another, so that peak memory is one pass's (a 1M-point pass peaks near 70 MiB).
+pub const PARALLEL_PASSES_MAX_POINTS: usize = 2_000_000;
 
 /// Original points answered per pass of the query layer (bounds memory to
 /// `QUERY_CHUNK · k_query · query width` floats).

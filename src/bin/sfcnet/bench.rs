@@ -274,12 +274,15 @@ fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, Stri
         (model.widths.channels, model.widths.shape_features, model.widths.query_planes) = (channels, features, planes);
         let dev = burn::tensor::Device::flex();
         let meta = ModelMeta { config: model, threshold: 0.5, training: serde_json::Value::Null };
-        let det = LearnedDetector::new(SfcNet::new(false, &model.widths, 1, &dev), meta, dev);
+        // One pass, so that the rows compare one run of each architecture.
+        let det = LearnedDetector::new(SfcNet::new(false, &model.widths, 1, &dev), meta, dev)
+            .with_passes(1)
+            .map_err(|e| e.to_string())?;
         let (t, m) = time(repeat, || {
             sfcnet::detect::detect_cloud(cloud, &det).expect("bench architecture");
         });
         rows.push(Row {
-            what: format!("learned detector, untrained, {name}"),
+            what: format!("learned detector, untrained, {name}, one pass"),
             n: cloud.len(),
             median_ms: t,
             extra_mib: m,
