@@ -183,10 +183,11 @@ pub const MAX_PASSES: usize = 16;
 /// Test-time passes of a detector built without [`LearnedDetector::with_passes`], and of every
 /// interface's default (CLI, operations, C ABI, PCL filters).
 ///
-/// Two, not one: the second pass (a turned view on a shifted voxel grid) raises test F1 from
-/// 88.1 to 89.2 and lowers PtF from 1.23 to 1.11 ×10⁻² (README, Table 2), and two passes at
-/// 10k points still fit the 0.15 s (README benchmark); more passes gain less each and
-/// would not fit. `with_passes(1)` is the plain network, twice as fast.
+/// Two, not one: the second pass (a turned view on a shifted voxel grid) raises test F1 by about
+/// one point and lowers PtF by a tenth (README, Table 2), and since the passes of a cloud of
+/// moderate size run side by side ([`input::PARALLEL_PASSES_MAX_POINTS`]) two cost about 1.2×
+/// one on two cores (README benchmark: 78 ms at 10k points, the bound being 0.15 s);
+/// four would not fit. `with_passes(1)` is the plain network.
 pub const DEFAULT_PASSES: usize = 2;
 
 /// Default number of subsample points per tile (before the halo).

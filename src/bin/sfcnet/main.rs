@@ -63,7 +63,7 @@ pub(crate) struct ModelArgs {
     #[arg(long, default_value = "flex")]
     backend: String,
     /// Test-time passes of the learned method, each on a turned view and a shifted voxel grid, averaged
-    /// (1: the plain network, twice as fast as the default; N passes take N times as long).
+    /// (1: the plain network; N passes take up to N times as long, less where they run side by side).
     #[arg(long, default_value_t = sfcnet::learned::DEFAULT_PASSES)]
     passes: usize,
     /// Learned method: subsample a cloud of more than N points as if N of them had been drawn,
