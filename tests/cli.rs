@@ -196,6 +196,34 @@ fn eval_prints_the_table_with_reference_rows_and_json() {
 }
 
 #[test]
+fn eval_threshold_applies_to_the_learned_method() {
+    // With the refinement off a point is sharp exactly when its probability exceeds the
+    // threshold, so a lower threshold can only add detections: recall cannot fall and the
+    // predicted set must grow; a threshold outside (0, 1) is refused by name.
+    let d = tempfile::tempdir().unwrap();
+    let labels = |t: &str| -> serde_json::Value {
+        let json = d.path().join(format!("t{t}.json"));
+        let o = sfcnet()
+            .args(["eval", "-q", "--data", ABC, "--points", "3000", "--refine", "false", "--threshold", t, "--json"])
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        v["rows"][0].clone()
+    };
+    let predicted = |row: &serde_json::Value| -> u64 {
+        row["by_distance"]["predicted"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).sum()
+    };
+    let (low, high) = (labels("0.2"), labels("0.8"));
+    assert!(predicted(&low) > predicted(&high), "{} vs {}", predicted(&low), predicted(&high));
+    assert!(low["labels"]["recall"].as_f64().unwrap() >= high["labels"]["recall"].as_f64().unwrap());
+    let o = sfcnet().args(["eval", "-q", "--data", ABC, "--points", "3000", "--threshold", "1.5"]).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("threshold 1.5"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
 fn extract_writes_json_obj_and_resampled_cloud() {
     let d = tempfile::tempdir().unwrap();
     let (json, obj, res) = (d.path().join("p.json"), d.path().join("l.obj"), d.path().join("r.ply"));

@@ -33,7 +33,9 @@ pub struct EvalArgs {
     /// Neighbours per point for the classic detector.
     #[arg(long, default_value_t = sfcnet::detect::classic::DEFAULT_K)]
     k: usize,
-    /// Fixed threshold for the classic detector (adaptive when absent).
+    /// Fixed threshold of every method listed: the classic detector's on the sharpness score
+    /// (adaptive when absent), the learned method's on the probability (the model's own when
+    /// absent), so a sweep at the default call needs no other tool.
     #[arg(long)]
     threshold: Option<f32>,
     /// Also extract primitives (RANSAC) and match them to the true curves (paper's Figure 8).
