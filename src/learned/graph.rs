@@ -148,6 +148,19 @@ impl Graph {
         Ok(Graph { k, idx: rows.concat() })
     }
 
+    /// The first `k` entries of every row: the `k`-nearest graph of the same queries, since rows
+    /// are nearest first with ties broken by index (and padded with the nearest point, which a
+    /// `k`-row pads with too). Why: the DGCNN-style backbone needs the `k` and the `k_ctx`
+    /// graphs of the same subsample, and cutting the wider one saves a second tree walk
+    /// (a tenth of a pass at 10k points).
+    ///
+    /// # Panics
+    /// `k` larger than this graph's.
+    pub fn prefix(&self, k: usize) -> Graph {
+        assert!(k <= self.k, "a {k}-prefix of a {}-nearest graph", self.k);
+        Graph { k, idx: self.idx.chunks_exact(self.k.max(1)).flat_map(|r| &r[..k]).copied().collect() }
+    }
+
     /// The rows of `keep` (indices into this graph's rows), with neighbour indices renumbered by
     /// `remap`; a neighbour that is not kept is replaced by the row's own point. This is exact
     /// for every row whose neighbours are all kept, which is what the halo guarantees.
@@ -209,6 +222,23 @@ pub fn tiles(points: &[[f32; 3]], max_points: usize) -> Vec<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_prefix_of_a_wider_graph_is_the_narrower_graph() {
+        // Seeded random points (no ties), and a cloud smaller than both k (padded rows).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = mix64(state.wrapping_add(1));
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let pts: Vec<[f32; 3]> = (0..800).map(|_| [next(), next(), next()]).collect();
+        for cloud in [&pts[..], &pts[..10]] {
+            let index = NeighborIndex::new(cloud).unwrap();
+            let wide = Graph::knn(&index, cloud, 32).unwrap();
+            let direct = Graph::knn(&index, cloud, 16).unwrap();
+            assert_eq!(wide.prefix(16), direct);
+        }
+    }
 
     #[test]
     fn one_point_per_voxel_and_order_free() {

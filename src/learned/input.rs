@@ -80,13 +80,17 @@ pub fn subsample_input_thinned(
     let inv = 1.0 / cfg.voxel;
     let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
     let index = NeighborIndex::new(&sub)?;
-    let graph = Graph::knn(&index, &sub, cfg.k)?;
-    let (ctx_graph, patches) = match cfg.backbone {
-        Backbone::Dgcnn => (Graph::knn(&index, &sub, cfg.k_ctx)?, None),
+    // The `k` graph is cut from the wider one the backbone needs anyway (`Graph::prefix`).
+    let narrow = |wide: &Graph| if cfg.k <= wide.k { Ok(wide.prefix(cfg.k)) } else { Graph::knn(&index, &sub, cfg.k) };
+    let (graph, ctx_graph, patches) = match cfg.backbone {
+        Backbone::Dgcnn => {
+            let ctx = Graph::knn(&index, &sub, cfg.k_ctx)?;
+            (narrow(&ctx)?, ctx, None)
+        }
         Backbone::PcpNet => {
             let pg = Graph::knn(&index, &sub, cfg.k_patch)?;
             let p = patches(&sub, &pg, cfg.pca_align);
-            (Graph { k: 1, idx: (0..sub.len() as u32).collect() }, Some(p))
+            (narrow(&pg)?, Graph { k: 1, idx: (0..sub.len() as u32).collect() }, Some(p))
         }
     };
     let features = cfg.widths.shape_features.then(|| shape_features(&sub, &[&graph, &ctx_graph]));
