@@ -867,3 +867,57 @@ fn gather_max_gradient_goes_to_the_first_maximal_neighbour() {
         }
     }
 }
+
+#[test]
+fn two_view_training_is_the_loss_of_the_two_pass_mean() {
+    // The loss a `views = 2` step reports, against the same loss computed by hand from the two
+    // inference passes (`infer_pass` 0 and 1, the default call's views) of the same weights.
+    use sfcnet::learned::train::{TrainConfig, draw_cloud, training_step};
+    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(1, 0), &Default::default());
+    let dir = tempfile::tempdir().unwrap();
+    sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
+    let gt = sfcnet::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).unwrap();
+    let (gt, _) = gt.normalized().unwrap();
+    let mc = ModelConfig::new(Backbone::Dgcnn);
+    let mut c = TrainConfig::new(mc);
+    c.points = (6_000, 6_000);
+    c.crop = usize::MAX; // no crop: every point is in the loss with weight 1
+    c.schedule.phase1_epochs = 0;
+    let (pts, lab) = draw_cloud(&gt.mesh, gt.curves.clone(), &c, 5);
+    let dev = device("flex").unwrap();
+    let ad = dev.clone().autodiff();
+    let net = SfcNet::new(false, &mc.widths, 3, &ad);
+    let plain = {
+        use burn::module::Module;
+        net.valid()
+    };
+    let passes: Vec<_> = (0..2).map(|p| infer_pass(&plain, &mc, &pts, usize::MAX, p, 1.0, &dev).unwrap()).collect();
+    let (mut bce, mut mse, mut sharp) = (0.0f64, 0.0f64, 0usize);
+    for i in 0..pts.len() {
+        let l = ((passes[0].logits[i] + passes[1].logits[i]) / 2.0) as f64;
+        let y = if lab.sharp[i] { 1.0 } else { 0.0 };
+        bce += l.max(0.0) - l * y + (-l.abs()).exp().ln_1p();
+        if lab.sharp[i] {
+            sharp += 1;
+            for a in 0..3 {
+                let d = (passes[0].displacement[i][a] + passes[1].displacement[i][a]) as f64 / 2.0;
+                mse += ((d - lab.displacement[i][a] as f64) / mc.voxel as f64).powi(2);
+            }
+        }
+    }
+    let (bce, mse) = (bce / pts.len() as f64, mse / sharp.max(1) as f64);
+    assert!(sharp > 100, "{sharp} sharp points");
+    c.views = 2;
+    let mut optim = burn::optim::AdamConfig::new().init();
+    let (_, _, got_bce, got_mse) = training_step(net, &mut optim, &c, (&pts, &lab), (1, 9), 0.0, &ad).unwrap();
+    assert!((got_bce - bce).abs() < 1e-4 * bce.max(1.0), "BCE {got_bce} against {bce} by hand");
+    assert!((got_mse - mse).abs() < 1e-3 * mse.max(1.0), "MSE {got_mse} against {mse} by hand");
+    // One view is not the mean of two.
+    c.views = 1;
+    let net = SfcNet::new(false, &mc.widths, 3, &ad);
+    let (_, _, one_bce, _) = training_step(net, &mut optim, &c, (&pts, &lab), (1, 9), 0.0, &ad).unwrap();
+    assert!((one_bce - bce).abs() > 1e-4, "one view gave the two-view loss");
+    let d = tempfile::tempdir().unwrap();
+    let err = short_run_with(d.path(), None, false, &dev, |c| c.views = 3).unwrap_err().to_string();
+    assert!(err.contains("views"), "{err}");
+}

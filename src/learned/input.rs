@@ -465,7 +465,7 @@ pub fn pass_rotation(pass: u32) -> Matrix3<f32> {
 }
 
 /// `r · p`.
-fn rotate(r: &Matrix3<f32>, p: &[f32; 3]) -> [f32; 3] {
+pub(crate) fn rotate(r: &Matrix3<f32>, p: &[f32; 3]) -> [f32; 3] {
     let v = r * Vector3::new(p[0], p[1], p[2]);
     [v.x, v.y, v.z]
 }

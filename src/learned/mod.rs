@@ -117,7 +117,7 @@ fn trained_displacement() -> bool {
 }
 
 impl ModelConfig {
-    /// The defaults of a backbone, the shipped model's architecture for DGCNN (96 channels
+    /// The defaults of a backbone, the shipped model's architecture for DGCNN (128 channels
     /// with shape features; 64 plain channels for PCPNet, which takes no shape features). See
     /// `docs/learned-design.md` for how they were chosen.
     pub fn new(backbone: Backbone) -> ModelConfig {
@@ -131,7 +131,7 @@ impl ModelConfig {
             k_query: 8,
             pca_align: false,
             widths: Widths {
-                channels: if dgcnn { 96 } else { 64 },
+                channels: if dgcnn { 128 } else { 64 },
                 context: 64,
                 query: 128,
                 head: 64,

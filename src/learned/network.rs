@@ -128,18 +128,20 @@ fn gather_max_host(b: Tensor<2>, idx: &[i64], k: usize) -> Tensor<2> {
         return b.slice([0..0, 0..c]);
     }
     let device = b.device();
-    let host: Vec<f32> = b.clone().detach().into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32");
+    let to_host =
+        |t: Tensor<2>| -> Vec<f32> { t.into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32") };
     // `is_tracked`, not `is_require_grad`: the latter holds only for leaves that keep their
     // gradient, so every intermediate `B` of the network took the host path and no gradient
     // reached any layer before a graph max (found in session 7; tests/learned.rs,
     // `a_training_step_moves_every_layer`).
     if b.is_tracked() {
-        let arg = argmax_rows(&host, idx, c, k);
+        let arg = argmax_rows(&to_host(b.clone().detach()), idx, c, k);
         b.gather(0, Tensor::<2, Int>::from_data(TensorData::new(arg, [rows, c]), &device))
     } else {
         // Nothing to differentiate (inference): the host maxima are the answer, and no argmax
-        // is needed (finding it was more than half of a 10k-point inference; `perf`).
-        Tensor::from_data(TensorData::new(max_rows(&host, idx, c, k), [rows, c]), &device)
+        // is needed (finding it was more than half of a 10k-point inference; `perf`). `b` is
+        // moved, not cloned, so that the backend can hand over its buffer instead of a copy.
+        Tensor::from_data(TensorData::new(max_rows(&to_host(b), idx, c, k), [rows, c]), &device)
     }
 }
 

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::file::{self, ModelMeta};
 use super::graph::Graph;
-use super::input::{positions_tensor, subsample_input_pass};
+use super::input::{pass_rotation, positions_tensor, rotate, subsample_input_pass};
 use super::loss::{Schedule, focal_bce_with_logits, masked_mse};
 use super::network::SfcNet;
 use super::{LearnedDetector, LearnedError, ModelConfig, detection_of};
@@ -96,6 +96,18 @@ pub struct TrainConfig {
     /// have 0.
     #[serde(default)]
     pub focal_gamma: f64,
+    /// Test-time views each step is trained as (1 or 2): with 2, the crop also goes through
+    /// the network as inference's second pass sees it (turned by
+    /// [`super::input::pass_rotation`], on the next pass's voxel grid), and the loss is taken on
+    /// the mean of the two views' logits and displacements, the quantity the default two-pass
+    /// call labels with. A step costs about twice as much. Files written before the field
+    /// existed have 1.
+    #[serde(default = "one_view")]
+    pub views: usize,
+}
+
+fn one_view() -> usize {
+    1
 }
 
 impl TrainConfig {
@@ -122,6 +134,7 @@ impl TrainConfig {
             init: None,
             grid_jitter: false,
             focal_gamma: 0.0,
+            views: 1,
         }
     }
 
@@ -288,13 +301,29 @@ fn step_loss(
         weight = keep_pts.iter().map(|&i| if d2(&pts[i]) <= (0.85 * r).powi(2) { 1.0 } else { 0.0 }).collect();
     }
     let inv = 1.0 / mc.voxel;
-    let queries: Vec<[f32; 3]> = keep_pts.iter().map(|&i| pts[i].map(|c| c * inv)).collect();
-    let index = NeighborIndex::new(&input.sub)?;
-    let qgraph = Graph::knn(&index, &queries, mc.k_query)?;
-    let t = input.tensors(&queries, &qgraph, device);
-    let desc = net.descriptors(&t, mc.k, mc.k_ctx, mc.k_patch);
-    let b = net.query_values(desc, t.sub.clone());
-    let (logit, disp) = net.answer(b, t.queries, t.query_graph, mc.k_query);
+    let view =
+        |input: &super::input::SubsampleInput, at: &[[f32; 3]]| -> Result<(Tensor<1>, Tensor<2>), LearnedError> {
+            let queries: Vec<[f32; 3]> = at.iter().map(|p| p.map(|c| c * inv)).collect();
+            let index = NeighborIndex::new(&input.sub)?;
+            let qgraph = Graph::knn(&index, &queries, mc.k_query)?;
+            let t = input.tensors(&queries, &qgraph, device);
+            let desc = net.descriptors(&t, mc.k, mc.k_ctx, mc.k_patch);
+            let b = net.query_values(desc, t.sub.clone());
+            Ok(net.answer(b, t.queries, t.query_graph, mc.k_query))
+        };
+    let kept: Vec<[f32; 3]> = keep_pts.iter().map(|&i| pts[i]).collect();
+    let (mut logit, mut disp) = view(&input, &kept)?;
+    if cfg.views == 2 {
+        // Inference's next pass on the same crop: turned, on the next grid; its displacement is
+        // turned back (row vectors: `d R` is `Rᵀ d`) before the two views are averaged.
+        let rot = pass_rotation(pass + 1);
+        let turned: Vec<[f32; 3]> = kept.iter().map(|p| rotate(&rot, p)).collect();
+        let (second, _) = subsample_input_pass(&turned, mc, pass + 1)?;
+        let (l2, d2) = view(&second, &turned)?;
+        let r = Tensor::<2>::from_data(TensorData::new(rot.transpose().as_slice().to_vec(), [3, 3]), device);
+        logit = (logit + l2) * 0.5;
+        disp = (disp + d2.matmul(r)) * 0.5;
+    }
     let n = keep_pts.len();
     let y: Vec<f32> = keep_pts.iter().map(|&i| if lab.sharp[i] { 1.0 } else { 0.0 }).collect();
     let mask = displacement_mask(lab, &keep_pts, &weight, cfg);
@@ -475,6 +504,9 @@ pub fn train(
         cfg.model.validate()?;
         if !(cfg.focal_gamma.is_finite() && (0.0..=10.0).contains(&cfg.focal_gamma)) {
             return Err(LearnedError::Config(format!("focal_gamma {} must lie in [0, 10]", cfg.focal_gamma)));
+        }
+        if !(1..=2).contains(&cfg.views) {
+            return Err(LearnedError::Config(format!("views {} must be 1 or 2", cfg.views)));
         }
         if !(cfg.disp_band.is_finite() && cfg.disp_band > 0.0) {
             return Err(LearnedError::Config(format!("disp_band {} must be positive", cfg.disp_band)));

@@ -265,10 +265,10 @@ fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, Stri
     let (gt, _) = gt.normalized().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for (name, channels, features, planes) in [
+        ("128 channels, shape features (default)", 128, true, 0),
+        ("96 channels, shape features", 96, true, 0),
         ("64 channels", 64, false, 0),
-        ("64 channels, query planes 8", 64, false, 8),
-        ("96 channels, shape features (default)", 96, true, 0),
-        ("96 channels, shape features, query planes 8", 96, true, 8),
+        ("128 channels, shape features, query planes 8", 128, true, 8),
     ] {
         let mut model = ModelConfig::new(Backbone::Dgcnn);
         (model.widths.channels, model.widths.shape_features, model.widths.query_planes) = (channels, features, planes);

@@ -91,6 +91,11 @@ pub struct TrainArgs {
     /// (0: plain BCE, the default)
     #[arg(long, default_value_t = 0.0)]
     focal_gamma: f64,
+    /// Train each step as the two-pass call infers: the crop also goes through the network as
+    /// the second test-time pass sees it, and the loss is on the mean of both views (2; about
+    /// twice the cost of a step), or on one view (1, the default).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u8).range(1..=2))]
+    views: u8,
     /// Architecture: the first layer also sees local shape features (normal outer product,
     /// surface variation, planarity at two neighbourhood scales); DGCNN only, where it is the
     /// default (`--shape-features false` trains without them)
@@ -113,7 +118,7 @@ pub struct TrainArgs {
     /// Architecture: neighbours of the DGCNN context max (default 32).
     #[arg(long)]
     k_ctx: Option<usize>,
-    /// Architecture: channels per EdgeConv layer / PointNet layer (default 96 for DGCNN, 64
+    /// Architecture: channels per EdgeConv layer / PointNet layer (default 128 for DGCNN, 64
     /// for PCPNet).
     #[arg(long)]
     channels: Option<usize>,
@@ -167,6 +172,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.disp_band = a.disp_band;
     cfg.grid_jitter = a.grid_jitter;
     cfg.focal_gamma = a.focal_gamma;
+    cfg.views = a.views as usize;
     if let Some(p) = &a.points {
         if p[0] == 0 || p[0] > p[1] {
             return Err(format!("--points {} {}: need 0 < MIN <= MAX", p[0], p[1]));
