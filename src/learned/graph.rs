@@ -188,6 +188,204 @@ pub fn expand(graph: &Graph, seeds: &[bool]) -> Vec<bool> {
     out
 }
 
+/// Exact k-nearest-neighbour queries into a voxel subsample (voxel units) through uniform
+/// grids of buckets, giving the same rows as [`Graph::knn`] over the k-d tree (nearest first,
+/// ties by index, short rows padded with the nearest point).
+///
+/// Why: a voxel subsample holds at most one point per voxel, so its density is bounded by
+/// construction and a grid whose cell holds the expected `k`-neighbourhood radius finds a
+/// query's neighbours in one or two shells of cells. The two graphs of a pass (the 32-nearest
+/// graph of the subsample and the 8-nearest subsample points of every original point) were a
+/// quarter of a four-pass detection in the k-d tree (`perf`); through the grid they take about
+/// 0.75× and 0.65× as long (`docs/learned-design.md`, "Backbone").
+pub struct SubsampleIndex {
+    points: Vec<[f32; 3]>,
+    lo: [f32; 3],
+    /// Grids by the `k` they were sized for.
+    grids: std::sync::Mutex<Vec<(usize, std::sync::Arc<BucketGrid>)>>,
+}
+
+/// Points bucketed by cell (CSR layout).
+struct BucketGrid {
+    side: f32,
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+/// Cells per point above which a grid is coarsened (a subsample far from the normalised frame
+/// would otherwise have a mostly empty grid).
+const MAX_CELLS_PER_POINT: usize = 8;
+
+impl SubsampleIndex {
+    /// Indexes `points` (voxel units).
+    ///
+    /// # Errors
+    /// An empty subsample or a non-finite coordinate.
+    pub fn new(points: &[[f32; 3]]) -> Result<SubsampleIndex, LearnedError> {
+        if points.is_empty() {
+            return Err(LearnedError::Empty);
+        }
+        if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(LearnedError::NonFinite(i));
+        }
+        let mut lo = [f32::INFINITY; 3];
+        for p in points {
+            for a in 0..3 {
+                lo[a] = lo[a].min(p[a]);
+            }
+        }
+        Ok(SubsampleIndex { points: points.to_vec(), lo, grids: std::sync::Mutex::new(Vec::new()) })
+    }
+
+    /// The indexed points.
+    pub fn points(&self) -> &[[f32; 3]] {
+        &self.points
+    }
+
+    /// The grid sized for `k` neighbours, built on first use.
+    fn grid(&self, k: usize) -> std::sync::Arc<BucketGrid> {
+        let mut grids = self.grids.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, g)) = grids.iter().find(|(gk, _)| *gk == k) {
+            return g.clone();
+        }
+        // A surface sampled once per voxel holds about π r² points within r, so the k-th
+        // neighbour lies near sqrt(k / π); a cell of 1.25 times that closes most queries after
+        // the first shell. (Measured at 10k points: sides 4 and 2 for k = 32 and 8.)
+        let n = self.points.len();
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in &self.points {
+            for a in 0..3 {
+                hi[a] = hi[a].max(p[a]);
+            }
+        }
+        let mut side = (1.25 * (k as f32 / std::f32::consts::PI).sqrt()).max(1.0);
+        let dims = loop {
+            let d = [0, 1, 2].map(|a| ((hi[a] - self.lo[a]) / side) as usize + 1);
+            if d.iter().product::<usize>() <= MAX_CELLS_PER_POINT * n + 64 {
+                break d;
+            }
+            side *= 2.0;
+        };
+        let cell_of = |p: &[f32; 3]| {
+            let c = [0, 1, 2].map(|a| (((p[a] - self.lo[a]) / side) as usize).min(dims[a] - 1));
+            (c[2] * dims[1] + c[1]) * dims[0] + c[0]
+        };
+        let cells = dims.iter().product::<usize>();
+        let mut start = vec![0u32; cells + 1];
+        for p in &self.points {
+            start[cell_of(p) + 1] += 1;
+        }
+        for c in 0..cells {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut items = vec![0u32; n];
+        for (i, p) in self.points.iter().enumerate() {
+            let c = cell_of(p);
+            items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        let g = std::sync::Arc::new(BucketGrid { side, dims, start, items });
+        grids.push((k, g.clone()));
+        g
+    }
+
+    /// The `k`-nearest graph of `queries` (voxel units) into the subsample, as [`Graph::knn`].
+    ///
+    /// # Errors
+    /// `k == 0`, or a non-finite query.
+    pub fn graph(&self, queries: &[[f32; 3]], k: usize) -> Result<Graph, LearnedError> {
+        use rayon::prelude::*;
+        if k == 0 {
+            return Err(LearnedError::Config("a graph needs k ≥ 1".into()));
+        }
+        if let Some(i) = queries.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(LearnedError::NonFinite(i));
+        }
+        let grid = self.grid(k);
+        let mut idx = vec![0u32; queries.len() * k];
+        idx.par_chunks_mut(k * QUERIES_PER_TASK).zip(queries.par_chunks(QUERIES_PER_TASK)).for_each(|(out, qs)| {
+            let mut cand = Vec::new();
+            for (row, q) in out.chunks_mut(k).zip(qs) {
+                self.nearest(&grid, q, k, &mut cand);
+                let take = cand.len().min(k);
+                for (o, c) in row.iter_mut().zip(&cand[..take]) {
+                    *o = c.1;
+                }
+                let first = row[0];
+                row[take..].fill(first);
+            }
+        });
+        Ok(Graph { k, idx })
+    }
+
+    /// The `k` nearest points to `q` as `(d², index)`, nearest first, ties by index, in the
+    /// first `k` entries of `cand` (fewer when the subsample is smaller).
+    fn nearest(&self, g: &BucketGrid, q: &[f32; 3], k: usize, cand: &mut Vec<(f32, u32)>) {
+        let d = g.dims.map(|v| v as isize);
+        let rel = [0, 1, 2].map(|a| (q[a] - self.lo[a]) / g.side);
+        let c = [0, 1, 2].map(|a| (rel[a].max(0.0) as isize).min(d[a] - 1));
+        // Distance from q to the faces of its own cell (0 outside the grid): every point in a
+        // cell more than s shells away is at least s · side + face away.
+        let face = (0..3)
+            .map(|a| {
+                let f = rel[a] - c[a] as f32;
+                if (0.0..=1.0).contains(&f) { f.min(1.0 - f) } else { 0.0 }
+            })
+            .fold(f32::INFINITY, f32::min)
+            * g.side;
+        let order = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+        cand.clear();
+        let widest = d[0].max(d[1]).max(d[2]);
+        let mut s = 0isize;
+        loop {
+            for z in (c[2] - s).max(0)..=(c[2] + s).min(d[2] - 1) {
+                for y in (c[1] - s).max(0)..=(c[1] + s).min(d[1] - 1) {
+                    let mut scan = |x: isize| {
+                        let cell = ((z * d[1] + y) * d[0] + x) as usize;
+                        for &i in &g.items[g.start[cell] as usize..g.start[cell + 1] as usize] {
+                            let p = &self.points[i as usize];
+                            let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
+                            cand.push((d2, i));
+                        }
+                    };
+                    if s == 0 || (z - c[2]).abs() == s || (y - c[1]).abs() == s {
+                        for x in (c[0] - s).max(0)..=(c[0] + s).min(d[0] - 1) {
+                            scan(x);
+                        }
+                    } else {
+                        // Inside the shell's z and y range only its two x faces are new.
+                        if c[0] - s >= 0 {
+                            scan(c[0] - s);
+                        }
+                        if c[0] + s < d[0] {
+                            scan(c[0] + s);
+                        }
+                    }
+                }
+            }
+            // A hair inside the exact bound, so that rounding cannot admit a nearer point unseen.
+            let safe = (s as f32 * g.side + face) * (1.0 - 1e-5);
+            let done = s >= widest;
+            if cand.len() >= k {
+                cand.select_nth_unstable_by(k - 1, order);
+                if done || cand[k - 1].0 <= safe * safe {
+                    cand[..k].sort_unstable_by(order);
+                    return;
+                }
+            } else if done {
+                cand.sort_unstable_by(order);
+                return;
+            }
+            s += 1;
+        }
+    }
+}
+
+/// Queries handed to one rayon task by [`SubsampleIndex::graph`].
+const QUERIES_PER_TASK: usize = 256;
+
 /// Splits `points` into spatial tiles of at most about `max_points` points each, by recursive
 /// median cuts along the longest side (a k-d partition); returns the index lists.
 pub fn tiles(points: &[[f32; 3]], max_points: usize) -> Vec<Vec<usize>> {
@@ -222,6 +420,76 @@ pub fn tiles(points: &[[f32; 3]], max_points: usize) -> Vec<Vec<usize>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_grid_graph_is_the_k_d_tree_graph() {
+        // Seeded differential test against the k-d tree: voxel subsamples of noisy spheres and
+        // planes (voxel units), queries from the subsample itself, from the dense cloud and
+        // from far outside the grid; k from 1 to more than the subsample holds; exact ties.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        };
+        for case in 0..6 {
+            let n = [3, 40, 500, 3000, 3000, 8000][case];
+            let mut pts: Vec<[f32; 3]> = (0..n)
+                .map(|_| {
+                    let (u, v, w) = (next(), next(), next());
+                    if case % 2 == 0 {
+                        let (t, z) = (std::f32::consts::TAU * u, 2.0 * v - 1.0);
+                        let r = (1.0 - z * z).sqrt();
+                        [r * t.cos(), r * t.sin(), z].map(|c| c * (1.0 + 0.02 * w))
+                    } else {
+                        [2.0 * u - 1.0, 2.0 * v - 1.0, 0.01 * w]
+                    }
+                })
+                .collect();
+            if case == 4 {
+                // Duplicates: equal distances, broken by index.
+                let dup = pts[..100].to_vec();
+                pts.extend(dup);
+            }
+            let voxel = 0.045;
+            let sub: Vec<[f32; 3]> =
+                voxel_subsample(&pts, voxel).unwrap().iter().map(|&i| pts[i].map(|c| c / voxel)).collect();
+            let sub = if case == 4 { [sub.clone(), sub[..50].to_vec()].concat() } else { sub };
+            let mut queries: Vec<[f32; 3]> = sub.clone();
+            queries.extend(pts.iter().step_by(3).map(|p| p.map(|c| c / voxel)));
+            queries.extend((0..20).map(|_| [next(), next(), next()].map(|c| 200.0 * c - 100.0)));
+            let tree = NeighborIndex::new(&sub).unwrap();
+            let grid = SubsampleIndex::new(&sub).unwrap();
+            let d2 = |q: &[f32; 3], j: u32| {
+                let p = sub[j as usize];
+                (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)
+            };
+            for k in [1, 7, 8, 16, 32, 64] {
+                let tree_graph = Graph::knn(&tree, &queries, k).unwrap();
+                let got = grid.graph(&queries, k).unwrap();
+                assert_eq!(got.k, k);
+                for (r, q) in queries.iter().enumerate() {
+                    // Brute force: every point by (d², index), the first k, padded as documented.
+                    let mut all: Vec<u32> = (0..sub.len() as u32).collect();
+                    all.sort_by(|&a, &b| d2(q, a).total_cmp(&d2(q, b)).then(a.cmp(&b)));
+                    all.truncate(k);
+                    let first = all[0];
+                    all.resize(k, first);
+                    assert_eq!(got.row(r), &all[..], "case {case}, k {k}, query {r}");
+                    // The k-d tree agrees on the distances (with exact ties at the k-th
+                    // neighbour it may keep another of the tied points).
+                    let dist = |row: &[u32]| row.iter().map(|&j| d2(q, j)).collect::<Vec<f32>>();
+                    assert_eq!(dist(tree_graph.row(r)), dist(&all), "case {case}, k {k}, query {r}: tree");
+                }
+            }
+        }
+        assert!(SubsampleIndex::new(&[]).is_err());
+        assert!(SubsampleIndex::new(&[[0.0, f32::NAN, 0.0]]).is_err());
+        let one = SubsampleIndex::new(&[[0.0; 3]]).unwrap();
+        assert!(one.graph(&[[1.0; 3]], 0).is_err());
+        assert!(one.graph(&[[f32::INFINITY, 0.0, 0.0]], 1).is_err());
+    }
 
     #[test]
     fn a_prefix_of_a_wider_graph_is_the_narrower_graph() {

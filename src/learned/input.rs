@@ -13,10 +13,9 @@ use std::collections::HashMap;
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use nalgebra::{Matrix3, Vector3};
 
-use super::graph::{Graph, R3_ALPHA, expand, tiles, voxel_subsample_thinned};
+use super::graph::{Graph, R3_ALPHA, SubsampleIndex, expand, tiles, voxel_subsample_thinned};
 use super::network::{NetTensors, SfcNet};
 use super::{Backbone, LearnedError, ModelConfig};
-use crate::neighbors::NeighborIndex;
 
 /// The subsample and its graphs, on the host.
 #[derive(Debug, Clone)]
@@ -42,7 +41,7 @@ pub struct SubsampleInput {
 pub fn subsample_input(
     points: &[[f32; 3]],
     cfg: &ModelConfig,
-) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+) -> Result<(SubsampleInput, SubsampleIndex), LearnedError> {
     subsample_input_pass(points, cfg, 0)
 }
 
@@ -55,7 +54,7 @@ pub fn subsample_input_pass(
     points: &[[f32; 3]],
     cfg: &ModelConfig,
     pass: u32,
-) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+) -> Result<(SubsampleInput, SubsampleIndex), LearnedError> {
     subsample_input_thinned(points, cfg, pass, 1.0)
 }
 
@@ -69,7 +68,7 @@ pub fn subsample_input_thinned(
     cfg: &ModelConfig,
     pass: u32,
     keep: f64,
-) -> Result<(SubsampleInput, NeighborIndex), LearnedError> {
+) -> Result<(SubsampleInput, SubsampleIndex), LearnedError> {
     if points.is_empty() {
         return Err(LearnedError::Empty);
     }
@@ -79,16 +78,16 @@ pub fn subsample_input_thinned(
     let picked = voxel_subsample_thinned(points, cfg.voxel, pass, keep)?;
     let inv = 1.0 / cfg.voxel;
     let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
-    let index = NeighborIndex::new(&sub)?;
+    let index = SubsampleIndex::new(&sub)?;
     // The `k` graph is cut from the wider one the backbone needs anyway (`Graph::prefix`).
-    let narrow = |wide: &Graph| if cfg.k <= wide.k { Ok(wide.prefix(cfg.k)) } else { Graph::knn(&index, &sub, cfg.k) };
+    let narrow = |wide: &Graph| if cfg.k <= wide.k { Ok(wide.prefix(cfg.k)) } else { index.graph(&sub, cfg.k) };
     let (graph, ctx_graph, patches) = match cfg.backbone {
         Backbone::Dgcnn => {
-            let ctx = Graph::knn(&index, &sub, cfg.k_ctx)?;
+            let ctx = index.graph(&sub, cfg.k_ctx)?;
             (narrow(&ctx)?, ctx, None)
         }
         Backbone::PcpNet => {
-            let pg = Graph::knn(&index, &sub, cfg.k_patch)?;
+            let pg = index.graph(&sub, cfg.k_patch)?;
             let p = patches(&sub, &pg, cfg.pca_align);
             (narrow(&pg)?, Graph { k: 1, idx: (0..sub.len() as u32).collect() }, Some(p))
         }
@@ -425,7 +424,7 @@ pub fn infer_pass(
     let chunk_len = if cfg.widths.query_planes > 0 { QUERY_CHUNK / 4 } else { QUERY_CHUNK };
     for chunk in points.chunks(chunk_len) {
         let q: Vec<[f32; 3]> = chunk.iter().map(|p| p.map(|c| c * inv)).collect();
-        let qg = Graph::knn(&index, &q, cfg.k_query)?;
+        let qg = index.graph(&q, cfg.k_query)?;
         let (l, d) = net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
         logits.extend(l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?);
         if cfg.displacement {

@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::file::{self, ModelMeta};
-use super::graph::Graph;
+use super::graph::SubsampleIndex;
 use super::input::{pass_rotation, positions_tensor, rotate, subsample_input_pass};
 use super::loss::{Schedule, focal_bce_with_logits, masked_mse};
 use super::network::SfcNet;
@@ -304,8 +304,7 @@ fn step_loss(
     let view =
         |input: &super::input::SubsampleInput, at: &[[f32; 3]]| -> Result<(Tensor<1>, Tensor<2>), LearnedError> {
             let queries: Vec<[f32; 3]> = at.iter().map(|p| p.map(|c| c * inv)).collect();
-            let index = NeighborIndex::new(&input.sub)?;
-            let qgraph = Graph::knn(&index, &queries, mc.k_query)?;
+            let qgraph = SubsampleIndex::new(&input.sub)?.graph(&queries, mc.k_query)?;
             let t = input.tensors(&queries, &qgraph, device);
             let desc = net.descriptors(&t, mc.k, mc.k_ctx, mc.k_patch);
             let b = net.query_values(desc, t.sub.clone());
