@@ -84,12 +84,7 @@ impl NeighborIndex {
     /// # Errors
     /// An empty cloud or a non-finite coordinate.
     pub fn new(points: &[[f32; 3]]) -> Result<Self, NeighborError> {
-        if points.is_empty() {
-            return Err(NeighborError::Empty);
-        }
-        if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(NeighborError::NonFinite(i));
-        }
+        check_points(points)?;
         let tree = ImmutableKdTree::new_from_slice(points).map_err(|e| NeighborError::Tree(e.to_string()))?;
         Ok(NeighborIndex { tree, points: points.to_vec() })
     }
@@ -235,6 +230,20 @@ fn spread3(v: u64) -> u64 {
     x = (x | (x << 8)) & 0x100f00f00f00f00f;
     x = (x | (x << 4)) & 0x10c30c30c30c30c3;
     (x | (x << 2)) & 0x1249249249249249
+}
+
+/// Checks that a cloud to be indexed is not empty and has finite coordinates only.
+///
+/// # Errors
+/// [`NeighborError::Empty`] or [`NeighborError::NonFinite`] naming the first bad point.
+pub fn check_points(points: &[[f32; 3]]) -> Result<(), NeighborError> {
+    if points.is_empty() {
+        return Err(NeighborError::Empty);
+    }
+    match points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+        Some(i) => Err(NeighborError::NonFinite(i)),
+        None => Ok(()),
+    }
 }
 
 /// Indices of `points` sorted along a 3D Morton curve over their bounding box (ties by index).

@@ -223,12 +223,7 @@ impl SubsampleIndex {
     /// # Errors
     /// An empty subsample or a non-finite coordinate.
     pub fn new(points: &[[f32; 3]]) -> Result<SubsampleIndex, LearnedError> {
-        if points.is_empty() {
-            return Err(LearnedError::Empty);
-        }
-        if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
-            return Err(LearnedError::NonFinite(i));
-        }
+        crate::neighbors::check_points(points)?;
         let mut lo = [f32::INFINITY; 3];
         for p in points {
             for a in 0..3 {
@@ -421,18 +416,22 @@ pub fn tiles(points: &[[f32; 3]], max_points: usize) -> Vec<Vec<usize>> {
 mod tests {
     use super::*;
 
+    /// A seeded xorshift stream of floats in [0, 1).
+    fn uniform(mut state: u64) -> impl FnMut() -> f32 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 40) as f32 / (1u64 << 24) as f32
+        }
+    }
+
     #[test]
     fn the_grid_graph_is_the_k_d_tree_graph() {
         // Seeded differential test against the k-d tree: voxel subsamples of noisy spheres and
         // planes (voxel units), queries from the subsample itself, from the dense cloud and
         // from far outside the grid; k from 1 to more than the subsample holds; exact ties.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = uniform(0x2545_f491_4f6c_dd1du64);
         for case in 0..6 {
             let n = [3, 40, 500, 3000, 3000, 8000][case];
             let mut pts: Vec<[f32; 3]> = (0..n)
@@ -538,13 +537,7 @@ mod tests {
         // A voxel survives thinning iff one of its points is "drawn" (hash in the lowest `keep`
         // of the range), and its representative (smallest hash) is then the drawn points'
         // representative too: brute force, drawing the points and subsampling them.
-        let mut rng = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = uniform(0x9e37_79b9_7f4a_7c15u64);
         let pts: Vec<[f32; 3]> = (0..20_000).map(|_| [next(), next(), next() * 0.1]).collect();
         for (pass, keep) in [(0u32, 0.05), (0, 0.3), (2, 0.05)] {
             let salt = if pass == 0 { 0 } else { mix64(pass as u64) };
@@ -595,13 +588,7 @@ mod tests {
 
     #[test]
     fn a_later_pass_takes_one_point_per_shifted_voxel() {
-        let mut rng = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            rng ^= rng << 13;
-            rng ^= rng >> 7;
-            rng ^= rng << 17;
-            (rng >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut next = uniform(0x2545_f491_4f6c_dd1du64);
         let pts: Vec<[f32; 3]> = (0..3000).map(|_| [next(), next(), next() * 0.2]).collect();
         assert_eq!(voxel_subsample_pass(&pts, 0.1, 0).unwrap(), voxel_subsample(&pts, 0.1).unwrap());
         for pass in 1..4u32 {
