@@ -324,15 +324,16 @@ fn test_time_passes_refine_the_same_answer() {
         read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
     };
     let (one, three) = (labels("1"), labels("3"));
-    // The default is two passes (`learned::DEFAULT_PASSES`), not the plain network.
+    // The default is three passes (`learned::DEFAULT_PASSES`), not the plain network.
     let default = d.path().join("default.ply");
     let st = sfcnet().args(["detect", EXAMPLE, "-q", "-o"]).arg(&default).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let default = read_cloud(&default, None).unwrap().attribute("sharp").unwrap().to_f64();
-    assert_eq!(default, labels("2"), "the default is --passes 2");
+    assert_eq!(default, three, "the default is --passes 3");
     assert_ne!(default, one, "the default is not --passes 1");
     let sharp = |v: &[f64]| v.iter().filter(|&&s| s == 1.0).count();
     assert!(sharp(&three) > 100 && sharp(&three) < three.len() / 2, "{}", sharp(&three));
+    assert_ne!(default, labels("2"), "the default is not --passes 2");
     // An average over shifted grids changes only uncertain points, near the label boundary.
     let differ = one.iter().zip(&three).filter(|(a, b)| a != b).count();
     assert!(differ > 0 && differ * 20 < one.len(), "{differ} of {} labels changed", one.len());
@@ -362,6 +363,35 @@ fn learned_model_errors_name_the_problem() {
         assert!(e.contains(&format!("passes {bad}")), "{e}");
     }
     assert!(!out.exists(), "nothing is written on error");
+}
+
+#[test]
+fn a_rethresholded_model_detects_as_the_threshold_option() {
+    let d = tempfile::tempdir().unwrap();
+    let model = d.path().join("t07.sfm");
+    let o = sfcnet().args(["model", "--threshold", "0.7", "--out"]).arg(&model).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let shown = sfcnet().arg("model").arg(&model).output().unwrap();
+    let meta: serde_json::Value = serde_json::from_slice(&shown.stdout).unwrap();
+    let embedded: serde_json::Value = serde_json::from_slice(&sfcnet().arg("model").output().unwrap().stdout).unwrap();
+    assert_eq!(meta["threshold"].as_f64(), Some(0.7));
+    let history = &meta["training"]["threshold_history"];
+    assert_eq!(history[history.as_array().unwrap().len() - 1]["replaced"], embedded["threshold"]);
+    assert_eq!(meta["config"], embedded["config"], "only the threshold changes");
+    let labels = |extra: &[&str], name: &str| {
+        let out = d.path().join(name);
+        let st = sfcnet().args(["detect", EXAMPLE, "-q", "-o"]).arg(&out).args(extra).output().unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
+    };
+    let by_file = labels(&["--model", model.to_str().unwrap()], "file.ply");
+    assert_eq!(by_file, labels(&["--threshold", "0.7"], "option.ply"));
+    assert_ne!(by_file, labels(&[], "default.ply"), "0.7 is not the shipped threshold");
+    let bad = d.path().join("bad.sfm");
+    let o = sfcnet().args(["model", "--threshold", "1.5", "--out"]).arg(&bad).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("threshold 1.5"), "{e}");
+    assert!(!bad.exists(), "a refused threshold wrote a model");
 }
 
 #[test]

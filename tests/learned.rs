@@ -921,3 +921,53 @@ fn two_view_training_is_the_loss_of_the_two_pass_mean() {
     let err = short_run_with(d.path(), None, false, &dev, |c| c.views = 3).unwrap_err().to_string();
     assert!(err.contains("views"), "{err}");
 }
+
+#[test]
+fn the_host_pass_is_the_burn_pass() {
+    use sfcnet::learned::graph::SubsampleIndex;
+    use sfcnet::learned::host::HostNet;
+    use sfcnet::learned::input::subsample_input;
+    // The shipped model (trained weights, so activations of realistic size), a fresh network
+    // of its shape, and one without shape features (the first layer sees positions only).
+    let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sfcnet-dgcnn.sfm")).unwrap();
+    for dev in backends() {
+        let (trained, meta) = file::from_bytes(&bytes, "shipped", &dev).unwrap();
+        let cfg = meta.config;
+        let plain = ModelConfig { widths: sfcnet::learned::Widths { shape_features: false, ..cfg.widths }, ..cfg };
+        let cases = [
+            (trained, cfg),
+            (SfcNet::new(false, &cfg.widths, 0, &dev), cfg),
+            (SfcNet::new(false, &plain.widths, 3, &dev), plain),
+        ];
+        for (net, cfg) in cases {
+            let pts: Vec<[f32; 3]> = random_points(3000, 21).iter().map(|p| p.map(|c| c / 2.0 - 1.0)).collect();
+            let (input, index): (_, SubsampleIndex) = subsample_input(&pts, &cfg).unwrap();
+            let inv = 1.0 / cfg.voxel;
+            let q: Vec<[f32; 3]> = pts.iter().map(|p| p.map(|c| c * inv)).collect();
+            let qg = index.graph(&q, cfg.k_query).unwrap();
+            let t = input.tensors(&q, &qg, &dev);
+            let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
+            let b = net.query_values(desc.clone(), t.sub.clone());
+            let (l, d) = net.answer(b.clone(), t.queries.clone(), t.query_graph.clone(), cfg.k_query);
+            let h = HostNet::new(&net).expect("a DGCNN network without query planes");
+            let hd = h.descriptors(&input);
+            let hb = h.query_values(&hd, &input.sub);
+            let (hl, hdisp) = h.answer(&hb, &q, &qg);
+            let close = |what: &str, want: &[f32], got: &[f32]| {
+                assert_eq!(want.len(), got.len(), "{what}: lengths");
+                let scale = want.iter().fold(0f32, |a, v| a.max(v.abs()));
+                let worst = want.iter().zip(got).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+                assert!(worst <= 1e-4 * scale.max(1.0), "{what}: differs by {worst} (scale {scale})");
+            };
+            close("descriptors", &host(desc), &hd);
+            close("query values", &host(b), &hb);
+            close("logits", &l.into_data().try_to_vec::<f32>().unwrap(), &hl);
+            close("displacements", &host(d), &hdisp);
+        }
+    }
+    // What it does not cover keeps burn's path.
+    let mut w = ModelConfig::new(Backbone::Dgcnn).widths;
+    w.query_planes = 2;
+    assert!(HostNet::new(&SfcNet::new(false, &w, 1, &device("flex").unwrap())).is_none());
+    assert!(HostNet::new(&SfcNet::new(true, &w, 1, &device("flex").unwrap())).is_none());
+}

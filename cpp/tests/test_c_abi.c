@@ -214,9 +214,9 @@ int main(void) {
       CHECK(ns > 0 && after < 0.8 * before);          /* moved towards the edges */
       printf("test_c_abi: learned on a box: %zu/%zu edge points sharp, %zu/%zu face points; mean edge distance %.4f -> %.4f\n",
              near_s, near_n, far_s, far_n, ns ? before / ns : 0.0, ns ? after / ns : 0.0);
-      /* The default is two test-time passes; one (the plain network) gives the same answer
+      /* The default is three test-time passes; one (the plain network) gives the same answer
          but for a few uncertain points. */
-      CHECK(lp.passes == 2);
+      CHECK(lp.passes == 3);
       lp.passes = 1;
       sfcnet_result *l2 = NULL;
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_OK && l2 != NULL);
@@ -230,7 +230,7 @@ int main(void) {
       lp.passes = 0;
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_ERROR_INVALID_ARGUMENT && l2 == NULL);
       CHECK(strstr(sfcnet_last_error(), "params.passes = 0") != NULL);
-      lp.passes = 2;
+      lp.passes = 3;
       /* Thinning: the box is smaller than the model's training clouds (15000 points on
          average), so the default (-1) and 0 (every voxel) agree exactly; thinning it to 3000
          points changes the subsample, hence some labels. */

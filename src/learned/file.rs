@@ -41,6 +41,33 @@ pub struct ModelMeta {
     pub training: serde_json::Value,
 }
 
+/// The metadata with the sharp-probability threshold replaced by `t`; the replaced value is
+/// appended to the training record's `threshold_history`, so the file still says what its
+/// training chose.
+///
+/// # Errors
+/// [`LearnedError::Config`] when `t` is not a probability in (0, 1).
+pub fn rethresholded(meta: &ModelMeta, t: f32) -> Result<ModelMeta, LearnedError> {
+    if !(t > 0.0 && t < 1.0) {
+        return Err(LearnedError::Config(format!("threshold {t} must lie in (0, 1)")));
+    }
+    let mut out = meta.clone();
+    out.threshold = t;
+    if !out.training.is_object() {
+        out.training = serde_json::json!({ "record": out.training });
+    }
+    if let Some(obj) = out.training.as_object_mut() {
+        let history = obj.entry("threshold_history").or_insert_with(|| serde_json::json!([]));
+        if !history.is_array() {
+            *history = serde_json::json!([history.clone()]);
+        }
+        if let Some(a) = history.as_array_mut() {
+            a.push(serde_json::json!({ "replaced": meta.threshold, "by": t }));
+        }
+    }
+    Ok(out)
+}
+
 /// Serialises a network and its metadata into the container.
 ///
 /// # Errors

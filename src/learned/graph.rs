@@ -306,7 +306,7 @@ impl SubsampleIndex {
                 self.nearest(&grid, q, k, &mut cand);
                 let take = cand.len().min(k);
                 for (o, c) in row.iter_mut().zip(&cand[..take]) {
-                    *o = c.1;
+                    *o = *c as u32;
                 }
                 let first = row[0];
                 row[take..].fill(first);
@@ -317,7 +317,11 @@ impl SubsampleIndex {
 
     /// The `k` nearest points to `q` as `(d², index)`, nearest first, ties by index, in the
     /// first `k` entries of `cand` (fewer when the subsample is smaller).
-    fn nearest(&self, g: &BucketGrid, q: &[f32; 3], k: usize, cand: &mut Vec<(f32, u32)>) {
+    ///
+    /// A candidate is one `u64`: the bits of its squared distance (a non-negative float's bits
+    /// order as the float does) above its index, so that the selection and the sort compare
+    /// integers, and ties fall to the lower index by construction.
+    fn nearest(&self, g: &BucketGrid, q: &[f32; 3], k: usize, cand: &mut Vec<u64>) {
         let d = g.dims.map(|v| v as isize);
         let rel = [0, 1, 2].map(|a| (q[a] - self.lo[a]) / g.side);
         let c = [0, 1, 2].map(|a| (rel[a].max(0.0) as isize).min(d[a] - 1));
@@ -330,32 +334,31 @@ impl SubsampleIndex {
             })
             .fold(f32::INFINITY, f32::min)
             * g.side;
-        let order = |a: &(f32, u32), b: &(f32, u32)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
         cand.clear();
         let widest = d[0].max(d[1]).max(d[2]);
         let mut s = 0isize;
         loop {
             for z in (c[2] - s).max(0)..=(c[2] + s).min(d[2] - 1) {
                 for y in (c[1] - s).max(0)..=(c[1] + s).min(d[1] - 1) {
-                    let mut scan = |x: isize| {
-                        let cell = ((z * d[1] + y) * d[0] + x) as usize;
-                        for &i in &g.items[g.start[cell] as usize..g.start[cell + 1] as usize] {
+                    let mut scan = |x0: isize, x1: isize| {
+                        // Cells x0..=x1 of a row are contiguous in the bucket layout.
+                        let row = (z * d[1] + y) * d[0];
+                        let (a, b) = ((row + x0) as usize, (row + x1) as usize + 1);
+                        for &i in &g.items[g.start[a] as usize..g.start[b] as usize] {
                             let p = &self.points[i as usize];
                             let d2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2);
-                            cand.push((d2, i));
+                            cand.push(((d2.to_bits() as u64) << 32) | i as u64);
                         }
                     };
                     if s == 0 || (z - c[2]).abs() == s || (y - c[1]).abs() == s {
-                        for x in (c[0] - s).max(0)..=(c[0] + s).min(d[0] - 1) {
-                            scan(x);
-                        }
+                        scan((c[0] - s).max(0), (c[0] + s).min(d[0] - 1));
                     } else {
                         // Inside the shell's z and y range only its two x faces are new.
                         if c[0] - s >= 0 {
-                            scan(c[0] - s);
+                            scan(c[0] - s, c[0] - s);
                         }
                         if c[0] + s < d[0] {
-                            scan(c[0] + s);
+                            scan(c[0] + s, c[0] + s);
                         }
                     }
                 }
@@ -364,13 +367,13 @@ impl SubsampleIndex {
             let safe = (s as f32 * g.side + face) * (1.0 - 1e-5);
             let done = s >= widest;
             if cand.len() >= k {
-                cand.select_nth_unstable_by(k - 1, order);
-                if done || cand[k - 1].0 <= safe * safe {
-                    cand[..k].sort_unstable_by(order);
+                cand.select_nth_unstable(k - 1);
+                if done || f32::from_bits((cand[k - 1] >> 32) as u32) <= safe * safe {
+                    cand[..k].sort_unstable();
                     return;
                 }
             } else if done {
-                cand.sort_unstable_by(order);
+                cand.sort_unstable();
                 return;
             }
             s += 1;

@@ -14,13 +14,17 @@ use burn::tensor::{Device, Int, Tensor, TensorData};
 use nalgebra::{Matrix3, Vector3};
 
 use super::graph::{Graph, R3_ALPHA, SubsampleIndex, expand, tiles, voxel_subsample_thinned};
+use super::host::HostNet;
 use super::network::{NetTensors, SfcNet};
 use super::{Backbone, LearnedError, ModelConfig};
+use crate::neighbors::morton_order;
 
 /// The subsample and its graphs, on the host.
 #[derive(Debug, Clone)]
 pub struct SubsampleInput {
-    /// Indices of the subsample points in the original cloud.
+    /// Indices of the subsample points in the original cloud, in Morton order of their
+    /// positions (so that a graph row's neighbours lie near each other in every per-point
+    /// buffer the layers gather from).
     pub picked: Vec<usize>,
     /// Subsample positions in voxel units.
     pub sub: Vec<[f32; 3]>,
@@ -75,9 +79,12 @@ pub fn subsample_input_thinned(
     if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
         return Err(LearnedError::NonFinite(i));
     }
-    let picked = voxel_subsample_thinned(points, cfg.voxel, pass, keep)?;
     let inv = 1.0 / cfg.voxel;
-    let sub: Vec<[f32; 3]> = picked.iter().map(|&i| points[i].map(|c| c * inv)).collect();
+    let ascending = voxel_subsample_thinned(points, cfg.voxel, pass, keep)?;
+    let scaled: Vec<[f32; 3]> = ascending.iter().map(|&i| points[i].map(|c| c * inv)).collect();
+    let order = morton_order(&scaled);
+    let picked: Vec<usize> = order.iter().map(|&o| ascending[o as usize]).collect();
+    let sub: Vec<[f32; 3]> = order.iter().map(|&o| scaled[o as usize]).collect();
     let index = SubsampleIndex::new(&sub)?;
     // The `k` graph is cut from the wider one the backbone needs anyway (`Graph::prefix`).
     let narrow = |wide: &Graph| if cfg.k <= wide.k { Ok(wide.prefix(cfg.k)) } else { index.graph(&sub, cfg.k) };
@@ -391,13 +398,24 @@ pub fn infer_pass(
     };
     let (input, index) = subsample_input_thinned(points, cfg, pass, keep)?;
     let m = input.sub.len();
-    let width = net.query_width();
-    let mut bvals = vec![0f32; m * width];
+    // The host pass where it covers the network (`super::host`), burn's otherwise.
+    let host = HostNet::new(net);
+    let width = host.as_ref().map_or_else(|| net.query_width(), HostNet::query_width);
     let parts = tiles(&input.sub, tile_points);
-    for tile in &parts {
-        let (part, rows): (SubsampleInput, Vec<(usize, usize)>) = if parts.len() == 1 {
-            (input.clone(), (0..m).map(|i| (i, i)).collect())
-        } else {
+    let values = |part: &SubsampleInput| -> Result<Vec<f32>, LearnedError> {
+        if let Some(h) = &host {
+            return Ok(h.query_values(&h.descriptors(part), &part.sub));
+        }
+        let empty = Graph { k: 1, idx: Vec::new() };
+        let t = part.tensors(&[], &empty, device);
+        let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
+        to_vec(net.query_values(desc, t.sub))
+    };
+    let bvals = if parts.len() == 1 {
+        values(&input)?
+    } else {
+        let mut bvals = vec![0f32; m * width];
+        for tile in &parts {
             let mut need = vec![false; m];
             for &i in tile {
                 need[i] = true;
@@ -405,33 +423,41 @@ pub fn infer_pass(
             let keep: Vec<usize> =
                 input.halo(&need, cfg.backbone).iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i).collect();
             let pos: HashMap<usize, usize> = keep.iter().enumerate().map(|(n, &o)| (o, n)).collect();
-            let rows = tile.iter().map(|&i| (i, pos[&i])).collect();
-            (input.restrict(&keep), rows)
-        };
-        let empty = Graph { k: 1, idx: Vec::new() };
-        let t = part.tensors(&[], &empty, device);
-        let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
-        let b = to_vec(net.query_values(desc, t.sub))?;
-        for (orig, local) in rows {
-            bvals[orig * width..(orig + 1) * width].copy_from_slice(&b[local * width..(local + 1) * width]);
+            let b = values(&input.restrict(&keep))?;
+            for &orig in tile {
+                let local = pos[&orig];
+                bvals[orig * width..(orig + 1) * width].copy_from_slice(&b[local * width..(local + 1) * width]);
+            }
         }
-    }
-    let b = Tensor::<2>::from_data(TensorData::new(bvals, [m, width]), device);
+        bvals
+    };
+    let b = host.is_none().then(|| Tensor::<2>::from_data(TensorData::new(bvals.clone(), [m, width]), device));
     let inv = 1.0 / cfg.voxel;
-    let mut logits = Vec::with_capacity(points.len());
-    let mut displacement = Vec::with_capacity(points.len());
+    let mut logits = vec![0f32; points.len()];
+    let mut displacement = vec![[0f32; 3]; points.len()];
     // Query planes make the query layer's tensors per edge (`k_query` rows per point).
     let chunk_len = if cfg.widths.query_planes > 0 { QUERY_CHUNK / 4 } else { QUERY_CHUNK };
-    for chunk in points.chunks(chunk_len) {
-        let q: Vec<[f32; 3]> = chunk.iter().map(|p| p.map(|c| c * inv)).collect();
+    // Points are answered in Morton order, so that a chunk's neighbour rows are gathered from
+    // nearby memory; each result goes back to its point's place.
+    for chunk in morton_order(points).chunks(chunk_len) {
+        let q: Vec<[f32; 3]> = chunk.iter().map(|&i| points[i as usize].map(|c| c * inv)).collect();
         let qg = index.graph(&q, cfg.k_query)?;
-        let (l, d) = net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
-        logits.extend(l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?);
+        let (l, d) = match (&host, &b) {
+            (Some(h), _) => h.answer(&bvals, &q, &qg),
+            (None, Some(b)) => {
+                let (l, d) =
+                    net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
+                (l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?, to_vec(d)?)
+            }
+            (None, None) => return Err(LearnedError::Backend("burn's query pass has no subsample tensor".into())),
+        };
+        for (&i, l) in chunk.iter().zip(l) {
+            logits[i as usize] = l;
+        }
         if cfg.displacement {
-            let d = to_vec(d)?;
-            displacement.extend(d.chunks_exact(3).map(|v| [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel]));
-        } else {
-            displacement.extend(std::iter::repeat_n([0.0; 3], chunk.len()));
+            for (&i, v) in chunk.iter().zip(d.chunks_exact(3)) {
+                displacement[i as usize] = [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel];
+            }
         }
     }
     if pass != 0 {

@@ -12,6 +12,7 @@
 
 pub mod file;
 pub mod graph;
+pub mod host;
 pub mod input;
 pub mod loss;
 pub mod network;
@@ -183,12 +184,15 @@ pub const MAX_PASSES: usize = 16;
 /// Test-time passes of a detector built without [`LearnedDetector::with_passes`], and of every
 /// interface's default (CLI, operations, C ABI, PCL filters).
 ///
-/// Two, not one: the second pass (a turned view on a shifted voxel grid) raises test F1 by about
-/// one point and lowers PtF by a tenth (README, Table 2), and since the passes of a cloud of
-/// moderate size run side by side ([`input::PARALLEL_PASSES_MAX_POINTS`]) two cost about 1.2×
-/// one on two cores (README benchmark: 78 ms at 10k points, the bound being 0.15 s);
-/// four would not fit. `with_passes(1)` is the plain network.
-pub const DEFAULT_PASSES: usize = 2;
+/// Three: each pass after the first (a turned view on a shifted voxel grid) raises test F1, by
+/// about one point for the second and 0.4 for the third (README, Table 2), which takes the
+/// shipped model over the F1 target of 0.90 at the default call (90.20 on the test
+/// split, 90.21 on validation). The passes of a cloud of moderate size run side by side
+/// ([`input::PARALLEL_PASSES_MAX_POINTS`]). It was two until the host inference pass ([`host`])
+/// and the Morton-ordered subsample made a pass cheaper (session 16): three now take about 1.2×
+/// what two took before, and four 0.78× what four did (README benchmark, the builds in one
+/// window). `with_passes(1)` is the plain network.
+pub const DEFAULT_PASSES: usize = 3;
 
 /// Default number of subsample points per tile (before the halo).
 pub const DEFAULT_TILE_POINTS: usize = 60_000;

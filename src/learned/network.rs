@@ -52,7 +52,10 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 /// Slope of the leaky ReLU (DGCNN's 0.2).
-const SLOPE: f64 = 0.2;
+pub(crate) const SLOPE: f64 = 0.2;
+
+/// Epsilon of every layer normalisation (burn's default, stated so that the host pass uses the same).
+pub(crate) const NORM_EPSILON: f64 = 1e-5;
 
 /// Plane channels per query plane (`R = 4P`; see "Query planes").
 const PLANE_CHANNELS: usize = 4;
@@ -61,8 +64,8 @@ const PLANE_CHANNELS: usize = 4;
 /// initialisers use a process-wide seed, which would make two models built in parallel differ).
 #[derive(Module, Debug)]
 pub struct Dense {
-    weight: Param<Tensor<2>>,
-    bias: Param<Tensor<1>>,
+    pub(crate) weight: Param<Tensor<2>>,
+    pub(crate) bias: Param<Tensor<1>>,
 }
 
 impl Dense {
@@ -141,7 +144,7 @@ fn gather_max_host(b: Tensor<2>, idx: &[i64], k: usize) -> Tensor<2> {
         // Nothing to differentiate (inference): the host maxima are the answer, and no argmax
         // is needed (finding it was more than half of a 10k-point inference; `perf`). `b` is
         // moved, not cloned, so that the backend can hand over its buffer instead of a copy.
-        Tensor::from_data(TensorData::new(max_rows(&to_host(b), idx, c, k), [rows, c]), &device)
+        Tensor::from_data(TensorData::new(max_rows(&to_host(b), c, 0, c, idx, k), [rows, c]), &device)
     }
 }
 
@@ -183,24 +186,74 @@ fn argmax_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> Vec<i64> {
     arg
 }
 
-/// For every row of `idx` and every channel, the largest value of `b` over the row's
-/// neighbours (the same comparison as [`argmax_rows`], without the index).
-fn max_rows(b: &[f32], idx: &[i64], c: usize, k: usize) -> Vec<f32> {
+/// A graph index as stored: `i64` in burn's integer tensors, `u32` in host graphs.
+pub(crate) trait RowIndex: Copy + Send + Sync {
+    /// The row it names.
+    fn row(self) -> usize;
+}
+
+impl RowIndex for i64 {
+    fn row(self) -> usize {
+        self as usize
+    }
+}
+
+impl RowIndex for u32 {
+    fn row(self) -> usize {
+        self as usize
+    }
+}
+
+/// For every row of `idx` and every channel, the largest value over the row's neighbours of
+/// columns `offset..offset + c` of `b` (row stride `stride`): the same comparison as
+/// [`argmax_rows`], without the index.
+///
+/// Channels go in blocks of [`MAX_BLOCK`], each block's running maxima held in registers over
+/// all the row's neighbours: a whole row of maxima (128 channels) does not fit in registers,
+/// and updating it in memory neighbour by neighbour cost a load and a store per comparison.
+pub(crate) fn max_rows<I: RowIndex>(
+    b: &[f32],
+    stride: usize,
+    offset: usize,
+    c: usize,
+    idx: &[I],
+    k: usize,
+) -> Vec<f32> {
     use rayon::prelude::*;
-    let rows = idx.len() / k;
+    let rows = idx.len() / k.max(1);
     let mut val = vec![0f32; rows * c];
+    if c == 0 || k == 0 {
+        return val;
+    }
+    let blocks = c / MAX_BLOCK;
     val.par_chunks_mut(c).zip(idx.par_chunks(k)).with_min_len(ROWS_PER_TASK).for_each(|(v, nb)| {
-        let first = nb[0] as usize;
-        v.copy_from_slice(&b[first * c..(first + 1) * c]);
-        for &j in &nb[1..] {
-            let src = &b[j as usize * c..(j as usize + 1) * c];
-            for (v, &s) in v.iter_mut().zip(src) {
-                *v = if s > *v { s } else { *v };
+        let row = |j: I| &b[j.row() * stride + offset..j.row() * stride + offset + c];
+        for blk in 0..blocks {
+            let at = blk * MAX_BLOCK;
+            let mut acc: [f32; MAX_BLOCK] = row(nb[0])[at..at + MAX_BLOCK].try_into().unwrap_or([0.0; MAX_BLOCK]);
+            for &j in &nb[1..] {
+                let s = &row(j)[at..at + MAX_BLOCK];
+                for (a, &s) in acc.iter_mut().zip(s) {
+                    *a = if s > *a { s } else { *a };
+                }
+            }
+            v[at..at + MAX_BLOCK].copy_from_slice(&acc);
+        }
+        let rest = blocks * MAX_BLOCK;
+        if rest < c {
+            v[rest..].copy_from_slice(&row(nb[0])[rest..]);
+            for &j in &nb[1..] {
+                for (a, &s) in v[rest..].iter_mut().zip(&row(j)[rest..]) {
+                    *a = if s > *a { s } else { *a };
+                }
             }
         }
     });
     val
 }
+
+/// Channels per register block of [`max_rows`] (four AVX registers).
+const MAX_BLOCK: usize = 32;
 
 /// The query planes' edge term at inference: for every query `x` (row of `queries`, `[n, 3]`)
 /// and plane channel, the max over its `k` subsample neighbours `j` (`idx`) of
@@ -245,10 +298,10 @@ fn plane_max_rows(vals: &[f32], queries: &[f32], idx: &[i64], k: usize, u: &[f32
 /// One factorised EdgeConv layer (see the module documentation).
 #[derive(Module, Debug)]
 pub struct EdgeConv {
-    a: Option<Dense>,
-    b: Option<Dense>,
-    p: Dense,
-    norm: LayerNorm,
+    pub(crate) a: Option<Dense>,
+    pub(crate) b: Option<Dense>,
+    pub(crate) p: Dense,
+    pub(crate) norm: LayerNorm,
 }
 
 impl EdgeConv {
@@ -260,7 +313,12 @@ impl EdgeConv {
         } else {
             (None, None)
         };
-        EdgeConv { a, b, p: Dense::new(3, outputs, rng, device), norm: LayerNormConfig::new(outputs).init(device) }
+        EdgeConv {
+            a,
+            b,
+            p: Dense::new(3, outputs, rng, device),
+            norm: LayerNormConfig::new(outputs).with_epsilon(NORM_EPSILON).init(device),
+        }
     }
 
     /// This first layer (positions only) widened to also take `inputs` feature channels, with
@@ -320,9 +378,9 @@ impl EdgeConv {
 /// A three-layer MLP head (`in → h → h/2 → out`).
 #[derive(Module, Debug)]
 pub struct Head {
-    l1: Dense,
-    l2: Dense,
-    l3: Dense,
+    pub(crate) l1: Dense,
+    pub(crate) l2: Dense,
+    pub(crate) l3: Dense,
 }
 
 impl Head {
@@ -346,10 +404,10 @@ impl Head {
 /// The DGCNN-style backbone: three factorised EdgeConv layers and a local context max.
 #[derive(Module, Debug)]
 pub struct Dgcnn {
-    e1: EdgeConv,
-    e2: EdgeConv,
-    e3: EdgeConv,
-    ctx: Dense,
+    pub(crate) e1: EdgeConv,
+    pub(crate) e2: EdgeConv,
+    pub(crate) e3: EdgeConv,
+    pub(crate) ctx: Dense,
 }
 
 /// The PCPNet-style backbone: a PointNet over each subsample point's local patch (offsets
@@ -386,19 +444,19 @@ pub struct NetTensors {
 /// The whole network: one backbone, the query layer, the two heads.
 #[derive(Module, Debug)]
 pub struct SfcNet {
-    dgcnn: Option<Dgcnn>,
-    pcpnet: Option<PcpNet>,
-    query_f: Dense,
-    query_p: Dense,
-    query_norm: LayerNorm,
-    sharp_head: Head,
-    disp_head: Head,
+    pub(crate) dgcnn: Option<Dgcnn>,
+    pub(crate) pcpnet: Option<PcpNet>,
+    pub(crate) query_f: Dense,
+    pub(crate) query_p: Dense,
+    pub(crate) query_norm: LayerNorm,
+    pub(crate) sharp_head: Head,
+    pub(crate) disp_head: Head,
     /// Descriptor → `P` plane normals (`3P`, point by point), `P` offsets, `R` plane channels.
-    query_planes: Option<Dense>,
+    pub(crate) query_planes: Option<Dense>,
     /// Plane distances → plane channels, per edge.
-    query_u: Option<Dense>,
+    pub(crate) query_u: Option<Dense>,
     /// Plane channels (after the max over edges) → query channels.
-    query_mix: Option<Dense>,
+    pub(crate) query_mix: Option<Dense>,
 }
 
 /// Widths and neighbourhood sizes of the network (part of the model file's configuration).
@@ -448,7 +506,7 @@ impl SfcNet {
         };
         let query_f = Dense::new(desc, w.query, &mut rng, device);
         let query_p = Dense::new(3, w.query, &mut rng, device);
-        let query_norm = LayerNormConfig::new(w.query).init(device);
+        let query_norm = LayerNormConfig::new(w.query).with_epsilon(NORM_EPSILON).init(device);
         let sharp_head = Head::new(w.query, w.head, 1, &mut rng, device);
         let disp_head = Head::new(w.query, w.head, 3, &mut rng, device);
         // Drawn last, so that a network without planes is initialised as before they existed.

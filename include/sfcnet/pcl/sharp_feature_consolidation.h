@@ -37,7 +37,7 @@ class SharpFeatureConsolidation : public pcl::Filter<PointT> {
   float getThreshold() const { return params_.threshold; }
   void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
   sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
-  /// Test-time passes of the learned detector (1 to 16, default 2; 1 is the plain network; N passes, up to N times the time).
+  /// Test-time passes of the learned detector (1 to 16, default 3; 1 is the plain network; N passes, up to N times the time).
   void setPasses(int n) { params_.passes = static_cast<std::uint32_t>(n); }
   int getPasses() const { return static_cast<int>(params_.passes); }
   /// Learned detector: clouds of more points are subsampled for the network as if only `n` had

@@ -293,6 +293,13 @@ enum Command {
     Model {
         /// Model file (default: the embedded model).
         path: Option<PathBuf>,
+        /// Write a copy of the model with this sharp-probability threshold (chosen, say, on your
+        /// own validation data) to --out; the previous threshold is kept in the training record.
+        #[arg(long, requires = "out")]
+        threshold: Option<f32>,
+        /// Where --threshold writes the re-thresholded model.
+        #[arg(long, requires = "threshold")]
+        out: Option<PathBuf>,
     },
     /// Time file I/O, kNN, the classic detector and the oracle; prints a table of medians.
     Bench {
@@ -363,14 +370,20 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Render(args) => render::run(args, cli.quiet),
         Command::Train(args) => train::run(args, cli.quiet),
-        Command::Model { path } => {
+        Command::Model { path, threshold, out } => {
             let dev = burn::tensor::Device::flex();
             let det = match path {
                 Some(p) => LearnedDetector::from_file(&p, dev),
                 None => LearnedDetector::embedded_on(dev),
             }
             .map_err(|e| e.to_string())?;
-            println!("{}", serde_json::to_string_pretty(det.meta()).map_err(|e| e.to_string())?);
+            if let (Some(t), Some(out)) = (threshold, out) {
+                let meta = sfcnet::learned::file::rethresholded(det.meta(), t).map_err(|e| e.to_string())?;
+                sfcnet::learned::file::save(&out, det.net(), &meta).map_err(|e| e.to_string())?;
+                println!("{}", serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?);
+            } else {
+                println!("{}", serde_json::to_string_pretty(det.meta()).map_err(|e| e.to_string())?);
+            }
             Ok(())
         }
         Command::Filters => filters::list(),
