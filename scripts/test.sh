@@ -5,7 +5,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-say() { printf '\n== %s\n' "$*"; }
+# Each step prints the seconds since the start, so a slow CI run shows where its time went.
+say() { printf '\n== [%4ds] %s\n' "$SECONDS" "$*"; }
 
 need_rust_component() {
   if ! cargo "$1" --version >/dev/null 2>&1; then
