@@ -108,6 +108,34 @@ fn info_and_errors() {
     assert!(e.contains("--k") && e.contains("1 is outside [3, 1024]"), "{e}");
 }
 
+#[test]
+fn data_synth_names_files_by_prefix_and_refuses_paths() {
+    let dir = std::env::temp_dir().join(format!("sfcnet-synth-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let o = sfcnet()
+        .args(["data", "synth", "-q", "--count", "2", "--seed", "4", "--crowded", "--prefix", "crowded", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for name in ["crowded_00000.obj", "crowded_00001_features.yml"] {
+        assert!(dir.join(name).is_file(), "{name} missing");
+    }
+    // The crowded set is another set than the default one of the same seed.
+    let plain = dir.join("plain");
+    let o =
+        sfcnet().args(["data", "synth", "-q", "--count", "1", "--seed", "4", "--out"]).arg(&plain).output().unwrap();
+    assert!(o.status.success());
+    assert_ne!(
+        std::fs::read(plain.join("part_00000.obj")).unwrap(),
+        std::fs::read(dir.join("crowded_00000.obj")).unwrap()
+    );
+    let o = sfcnet().args(["data", "synth", "--count", "1", "--prefix", "../x", "--out"]).arg(&dir).output().unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--prefix \"../x\""), "{}", String::from_utf8_lossy(&o.stderr));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 const ABC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/abc");
 
 /// Runs `sfcnet data label` on the cube fixture.

@@ -150,3 +150,73 @@ fn generation_is_deterministic_per_seed() {
     assert_ne!(generate(model_seed(9, 4), &SynthParams::default()).mesh, a.mesh);
     assert_ne!(model_seed(1, 0), model_seed(0, 1));
 }
+
+/// Per sharp curve of `m` with an interior: the median, over its mesh vertices farther than
+/// 0.06 from its two ends, of the distance to the nearest other sharp curve, relative to the
+/// model's half extent (as in the normalised frame; the measure of `benches/recall_by_curve.py`).
+fn separations(m: &Model) -> Vec<f64> {
+    let sharp: Vec<_> = m.curves.iter().filter(|c| c.sharp).collect();
+    let (lo, hi) = m.mesh.vertices.iter().fold(([f32::MAX; 3], [f32::MIN; 3]), |(l, h), p| {
+        (std::array::from_fn(|k| l[k].min(p[k])), std::array::from_fn(|k| h[k].max(p[k])))
+    });
+    let half = (0..3).map(|k| (hi[k] - lo[k]) as f64).fold(0.0, f64::max) / 2.0;
+    let mut out = Vec::new();
+    for (i, c) in sharp.iter().enumerate() {
+        let (Some(&first), Some(&last)) = (c.vertices.first(), c.vertices.last()) else { continue };
+        let ends = [vtx(m, first), vtx(m, last)];
+        let mut d: Vec<f64> = c
+            .vertices
+            .iter()
+            .filter(|&&v| ends.iter().all(|e| (vtx(m, v) - e).norm() > 0.06 * half))
+            .map(|&v| {
+                let p = vtx(m, v);
+                sharp
+                    .iter()
+                    .enumerate()
+                    .filter(|(j, _)| *j != i)
+                    .map(|(_, o)| o.curve.closest(&p).distance)
+                    .fold(f64::MAX, f64::min)
+            })
+            .filter(|&d| d > 1e-6 && d < f64::MAX)
+            .collect();
+        if d.is_empty() {
+            continue;
+        }
+        d.sort_by(f64::total_cmp);
+        out.push(d[d.len() / 2] / half);
+    }
+    out
+}
+
+#[test]
+fn crowded_parts_are_valid_and_put_creases_closer_together() {
+    let crowded = SynthParams { crowded: true, ..SynthParams::default() };
+    let close = |params: &SynthParams| {
+        let (mut near, mut all) = (0usize, 0usize);
+        for i in 0..40 {
+            let m = generate(model_seed(13, i), params);
+            assert!(
+                sfcnet::synth::is_valid(&m, params.sharp_angle_deg),
+                "model {i} (crowded: {}) is not valid",
+                params.crowded
+            );
+            let s = separations(&m);
+            near += s.iter().filter(|&&d| d < 0.1).count();
+            all += s.len();
+        }
+        near as f64 / all as f64
+    };
+    let (default_share, crowded_share) = (close(&SynthParams::default()), close(&crowded));
+    // Steps of 0.04–0.15 instead of 0.1–0.6 and ledges down to 0.015: many more creases within
+    // 0.1 of another one.
+    assert!(
+        crowded_share > 1.5 * default_share,
+        "creases within 0.1: default {default_share:.3}, crowded {crowded_share:.3}"
+    );
+    // Off by default, and the option does not disturb the default stream.
+    assert!(!SynthParams::default().crowded);
+    assert_eq!(
+        generate(model_seed(13, 0), &SynthParams { crowded: false, ..SynthParams::default() }).mesh,
+        generate(model_seed(13, 0), &SynthParams::default()).mesh
+    );
+}

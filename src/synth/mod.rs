@@ -42,11 +42,18 @@ pub struct SynthParams {
     pub sharp_angle_deg: f64,
     /// Longest mesh edge along straight profile pieces, relative to a part of size ~2.
     pub step: f64,
+    /// Draw creases close together: every part has steps, which are low (0.04–0.15 instead of
+    /// 0.1–0.6) and wide (bosses reach to 0.015 of the wall below, leaving narrow ledges),
+    /// pockets are more frequent and shallow. Why: a concave crease beside a convex one (a low
+    /// step, a shallow pocket) is where the learned detector misses most (README, "Why concave
+    /// creases are missed"), and the default parts have few of them. Off by default; with it
+    /// off, every model is what it was before the option existed.
+    pub crowded: bool,
 }
 
 impl Default for SynthParams {
     fn default() -> Self {
-        SynthParams { sharp_angle_deg: 30.0, step: 0.1 }
+        SynthParams { sharp_angle_deg: 30.0, step: 0.1, crowded: false }
     }
 }
 
@@ -264,29 +271,32 @@ fn pts(p: &Profile) -> Vec<V2> {
     p.polyline(0.05).into_iter().map(|x| x.0).collect()
 }
 
-fn random_stack(rng: &mut ChaCha8Rng, center: V2) -> Stack {
+fn random_stack(rng: &mut ChaCha8Rng, center: V2, crowded: bool) -> Stack {
     let r0 = rng.random_range(0.6..1.0);
     let mut profiles = vec![rand_kind_profile(rng, center, r0, false)];
     let mut layers = vec![Layer { outer: 0, z0: 0.0, z1: rng.random_range(0.15..0.8) }];
+    // Each range below is drawn once either way, so `crowded: false` keeps the stream.
+    let (steps, boss_size, boss_margin, step_height) =
+        if crowded { (1..4, 0.5..0.95, 0.015, 0.04..0.15) } else { (0..3, 0.25..0.7, 0.04, 0.1..0.6) };
     // Steps and bosses nested inside the layer below.
-    for _ in 0..rng.random_range(0..3) {
+    for _ in 0..rng.random_range(steps) {
         let below = &profiles[layers.last().expect("base").outer];
         let bpts = pts(below);
         let (lo, hi) = bpts.iter().fold((V2::repeat(f64::MAX), V2::repeat(f64::MIN)), |(l, h), p| (l.inf(p), h.sup(p)));
         let size = (hi - lo).min() / 2.0;
         for _try in 0..20 {
             let c = V2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
-            let r = size * rng.random_range(0.25..0.7);
+            let r = size * rng.random_range(boss_size.clone());
             // Round bosses are favoured: they can carry a dome (and a boss on it).
             let cand = if rng.random_bool(0.3) {
                 Profile { pieces: vec![Piece::circle(c, r * 0.8, rng.random_range(0.0..TAU), TAU)] }
             } else {
                 rand_kind_profile(rng, c, r, false)
             };
-            if contained(&pts(&cand), &bpts, 0.04) {
+            if contained(&pts(&cand), &bpts, boss_margin) {
                 let z0 = layers.last().expect("base").z1;
                 profiles.push(cand);
-                layers.push(Layer { outer: profiles.len() - 1, z0, z1: z0 + rng.random_range(0.1..0.6) });
+                layers.push(Layer { outer: profiles.len() - 1, z0, z1: z0 + rng.random_range(step_height.clone()) });
                 break;
             }
         }
@@ -328,7 +338,7 @@ fn random_stack(rng: &mut ChaCha8Rng, center: V2) -> Stack {
     let top = layers.len() - 1;
     let (tz0, tz1) = (layers[top].z0, layers[top].z1);
     let tp = outer_pts[top].clone();
-    if rng.random_bool(0.4) {
+    if rng.random_bool(if crowded { 0.7 } else { 0.4 }) {
         let (lo, hi) = tp.iter().fold((V2::repeat(f64::MAX), V2::repeat(f64::MIN)), |(l, h), p| (l.inf(p), h.sup(p)));
         for _try in 0..20 {
             let c = V2::new(rng.random_range(lo.x..hi.x), rng.random_range(lo.y..hi.y));
@@ -337,7 +347,7 @@ fn random_stack(rng: &mut ChaCha8Rng, center: V2) -> Stack {
             let cp = pts(&cand);
             if contained(&cp, &tp, 0.04) && holes.iter().all(|h| apart(&cp, &pts(&profiles[h.profile]), 0.04)) {
                 profiles.push(cand);
-                let depth = (tz1 - tz0) * rng.random_range(0.3..0.7);
+                let depth = (tz1 - tz0) * rng.random_range(if crowded { 0.1..0.35 } else { 0.3..0.7 });
                 holes.push(Hole { profile: profiles.len() - 1, z0: tz1 - depth, z1: tz1 });
                 break;
             }
@@ -671,10 +681,10 @@ pub fn is_valid(m: &Model, sharp_angle_deg: f64) -> bool {
 
 fn generate_once(seed: u64, params: &SynthParams) -> Model {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut stacks = vec![random_stack(&mut rng, V2::zeros())];
+    let mut stacks = vec![random_stack(&mut rng, V2::zeros(), params.crowded)];
     if rng.random_bool(0.2) {
         // A second part beside the first (a union of disjoint parts).
-        let s2 = random_stack(&mut rng, V2::zeros());
+        let s2 = random_stack(&mut rng, V2::zeros(), params.crowded);
         let extent = |s: &Stack| {
             let p = pts(&s.profiles[s.layers[0].outer]);
             p.iter().fold((f64::MAX, f64::MIN), |(l, h), q| (l.min(q.x), h.max(q.x)))

@@ -35,6 +35,13 @@ pub enum DataCommand {
         /// Dihedral angle (degrees) above which a crease is sharp.
         #[arg(long, default_value_t = 30.0)]
         sharp_angle: f64,
+        /// Creases close together: low, wide steps and shallow pockets (training data for the
+        /// creases the default parts have few of; see `SynthParams::crowded`).
+        #[arg(long)]
+        crowded: bool,
+        /// File-name prefix of the models (PREFIX_NNNNN.obj), so that sets can share a folder.
+        #[arg(long, default_value = "part")]
+        prefix: String,
     },
     /// Label given points against a model's sharp curves (the point-to-feature oracle).
     ///
@@ -71,13 +78,18 @@ pub enum DataCommand {
 
 pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
     match cmd {
-        DataCommand::Synth { count, seed, out, sharp_angle } => {
+        DataCommand::Synth { count, seed, out, sharp_angle, crowded, prefix } => {
+            if prefix.is_empty() || prefix.contains(['/', '\\']) || prefix == "." || prefix == ".." {
+                return Err(format!(
+                    "--prefix {prefix:?}: a file-name prefix must be a non-empty name without path separators"
+                ));
+            }
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let params = sfcnet::synth::SynthParams { sharp_angle_deg: sharp_angle, ..Default::default() };
+            let params = sfcnet::synth::SynthParams { sharp_angle_deg: sharp_angle, crowded, ..Default::default() };
             let pb = sfcnet::progress::bar(count as u64, "generating", quiet);
             for i in 0..count {
                 let m = sfcnet::synth::generate(sfcnet::synth::model_seed(seed, i), &params);
-                sfcnet::synth::write::write_model(&m, &out, &format!("part_{i:05}"))
+                sfcnet::synth::write::write_model(&m, &out, &format!("{prefix}_{i:05}"))
                     .map_err(|e| format!("{}: {e}", out.display()))?;
                 pb.inc(1);
             }
