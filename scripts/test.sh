@@ -39,6 +39,12 @@ if ! python3 -c "import yaml, jsonschema" >/dev/null 2>&1; then
   python3 -m pip install -q PyYAML==6.0.2 jsonschema==4.23.0
 fi
 
+# The B-rep training-data generator (OpenCascade through cadquery-ocp) for its seeded CI run.
+if ! python3 -c "import OCP, numpy" >/dev/null 2>&1; then
+  say "installing the B-rep generator's packages (scripts/brepgen/requirements.txt)"
+  python3 -m pip install -q -r scripts/brepgen/requirements.txt
+fi
+
 need_rust_component fmt rustfmt
 need_rust_component clippy clippy
 

@@ -18,6 +18,7 @@ use crate::detect::{DetectError, Detector, detect_cloud};
 use crate::metrics::{CHAMFER_SPACING, LabelMetrics, chamfer, curve_samples, label_metrics, mean, ptf};
 use crate::oracle::{CurveIndex, DEFAULT_DMAX, DEFAULT_NOISE, INDEX_SPACING, Labels, add_noise, label};
 use crate::sampling::sample_mesh;
+use crate::scan::{ScanError, ScanParams, scan_mesh};
 
 /// Errors of an evaluation run.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +33,14 @@ pub enum EvalError {
         model: PathBuf,
         /// Why.
         source: DetectError,
+    },
+    /// The virtual scanner could not scan a model.
+    #[error("{model}: scan: {source}")]
+    Scan {
+        /// The model's mesh file.
+        model: PathBuf,
+        /// Why.
+        source: ScanError,
     },
     /// The model could not be normalised (no vertex).
     #[error("{0}: the mesh has no vertex")]
@@ -65,6 +74,19 @@ pub struct EvalParams {
     pub extract_tolerance: Option<f64>,
     /// Evaluate only the first this many models (in file-name order).
     pub max_models: Option<usize>,
+    /// How the clouds are taken from the meshes.
+    pub sampling: Sampling,
+}
+
+/// How evaluation clouds are taken from the meshes.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub enum Sampling {
+    /// Area-uniform points with uniform noise `U(±noise)` per coordinate (the paper's).
+    #[default]
+    Uniform,
+    /// The virtual scanner ([`crate::scan`]), its noise along the ray with deviation `noise`
+    /// (the scan parameters' own `noise` is replaced by [`EvalParams::noise`]).
+    Scan(ScanParams),
 }
 
 impl Default for EvalParams {
@@ -76,6 +98,7 @@ impl Default for EvalParams {
             seed: 0,
             extract_tolerance: None,
             max_models: None,
+            sampling: Sampling::Uniform,
         }
     }
 }
@@ -102,8 +125,14 @@ pub struct Prepared {
 pub fn prepare(name: &Path, gt: &GroundTruth, i: usize, params: &EvalParams) -> Result<Prepared, EvalError> {
     let (gt, _) = gt.normalized().map_err(|_| EvalError::EmptyMesh(name.to_path_buf()))?;
     let seed = params.seed.wrapping_add(2 * i as u64);
-    let clean = sample_mesh(&gt.mesh, params.points, seed);
-    let points = add_noise(&clean, params.noise, seed.wrapping_add(1));
+    let points = match params.sampling {
+        Sampling::Uniform => add_noise(&sample_mesh(&gt.mesh, params.points, seed), params.noise, seed.wrapping_add(1)),
+        Sampling::Scan(scan) => {
+            let scan = ScanParams { noise: params.noise as f64, ..scan };
+            scan_mesh(&gt.mesh, params.points, &scan, seed)
+                .map_err(|source| EvalError::Scan { model: name.to_path_buf(), source })?
+        }
+    };
     let samples = curve_samples(&gt.curves, CHAMFER_SPACING);
     let index = CurveIndex::new(gt.curves, INDEX_SPACING);
     let truth = label(&points, &index, params.d_max);

@@ -44,6 +44,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod render;
 pub mod sampling;
+pub mod scan;
 pub mod shapes;
 pub mod synth;
 

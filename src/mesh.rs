@@ -15,6 +15,23 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
+    /// The axis-aligned box `[-h, h]` (half-extents `h`) centred at the origin, as 12
+    /// outward-facing triangles.
+    ///
+    /// # Example
+    /// ```
+    /// let cube = sfcnet::mesh::TriMesh::cuboid([1.0, 1.0, 1.0]);
+    /// let area: f64 = (0..12).map(|t| cube.triangle_area(t)).sum();
+    /// assert!((area - 24.0).abs() < 1e-9);
+    /// ```
+    pub fn cuboid(h: [f32; 3]) -> TriMesh {
+        let vertices = (0..8).map(|i| [0, 1, 2].map(|k| if (i >> k) & 1 == 1 { h[k] } else { -h[k] })).collect();
+        // Each face's corners counter-clockwise seen from outside.
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+        TriMesh { vertices, triangles, normals: None }
+    }
+
     /// The vertices as a cloud (with the per-vertex normals when known).
     pub fn vertex_cloud(&self) -> PointCloud {
         let mut c = PointCloud::try_new(self.vertices.clone()).unwrap_or_default();

@@ -104,6 +104,12 @@ pub struct TrainConfig {
     /// existed have 1.
     #[serde(default = "one_view")]
     pub views: usize,
+    /// Share of the training clouds taken by the virtual scanner ([`crate::scan`]: 1–4 views,
+    /// occlusion, noise along the ray with the cloud's drawn noise as its deviation, grazing
+    /// dropout, outliers) instead of area-uniform sampling. Files written before the field
+    /// existed have 0.
+    #[serde(default)]
+    pub scan_share: f32,
 }
 
 fn one_view() -> usize {
@@ -135,6 +141,7 @@ impl TrainConfig {
             grid_jitter: false,
             focal_gamma: 0.0,
             views: 1,
+            scan_share: 0.0,
         }
     }
 
@@ -256,8 +263,14 @@ fn draw(item: &Item, cfg: &TrainConfig, seed: u64) -> (Vec<[f32; 3]>, Labels) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = rng.random_range(cfg.points.0..=cfg.points.1.max(cfg.points.0));
     let noise = cfg.noise_max * rng.random::<f32>();
-    let clean = sample_mesh(&item.mesh, n, seed ^ 0x5eed);
-    let pts = add_noise(&clean, noise, seed ^ 0xa0a0);
+    // The draw is made only when scans are on, so that runs without them keep their stream.
+    let scanned = (cfg.scan_share > 0.0 && rng.random::<f32>() < cfg.scan_share)
+        .then(|| {
+            let params = crate::scan::ScanParams { noise: noise as f64, ..Default::default() };
+            crate::scan::scan_mesh(&item.mesh, n, &params, seed ^ 0x5ca7).ok()
+        })
+        .flatten();
+    let pts = scanned.unwrap_or_else(|| add_noise(&sample_mesh(&item.mesh, n, seed ^ 0x5eed), noise, seed ^ 0xa0a0));
     let lab = label(&pts, &item.index, cfg.d_max);
     (pts, lab)
 }

@@ -43,6 +43,24 @@ pub enum DataCommand {
         #[arg(long, default_value = "part")]
         prefix: String,
     },
+    /// Check models' ground truth against their meshes: closed, consistently oriented meshes,
+    /// `sharp` flags that agree with the dihedral angles measured along each curve, and every
+    /// mesh edge sharper than the threshold on a sharp curve (`sfcnet::abc::audit`).
+    ///
+    /// Prints one line per model and a summary; fails when any model fails a check.
+    Check {
+        /// Folder of models (ABC format), or one `.obj` with its features file beside it.
+        dir: PathBuf,
+        /// Dihedral angle (degrees between face normals) above which a crease is sharp.
+        #[arg(long, default_value_t = 30.0)]
+        sharp_angle: f64,
+        /// Allowance for tessellation, in degrees.
+        #[arg(long, default_value_t = 10.0)]
+        slack: f64,
+        /// Report only: exit 0 even when a model fails (for measuring a dataset's flags).
+        #[arg(long)]
+        report: bool,
+    },
     /// Label given points against a model's sharp curves (the point-to-feature oracle).
     ///
     /// Writes the points (noised when --noise > 0) with vertex properties sharp (uchar: distance
@@ -99,6 +117,7 @@ pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
             }
             Ok(())
         }
+        DataCommand::Check { dir, sharp_angle, slack, report } => check(&dir, sharp_angle, slack, report),
         DataCommand::Label { mesh, features, points, noise, dmax, frame, seed, output } => {
             let gt = sfcnet::abc::load(&mesh, &features).map_err(|e| e.to_string())?;
             let (ngt, norm) = gt.normalized().map_err(|e| format!("{}: {e}", mesh.display()))?;
@@ -141,4 +160,68 @@ pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+fn check(dir: &std::path::Path, sharp_angle: f64, slack: f64, report: bool) -> Result<(), String> {
+    use sfcnet::abc::audit::{AuditConfig, audit_files};
+    if !(sharp_angle.is_finite() && (0.0..180.0).contains(&sharp_angle) && slack.is_finite() && slack >= 0.0) {
+        return Err(format!("--sharp-angle {sharp_angle} / --slack {slack}: need 0 <= angle < 180 and slack >= 0"));
+    }
+    let models = if dir.is_file() {
+        let d = dir.parent().unwrap_or(std::path::Path::new("."));
+        sfcnet::abc::find_models(d)
+            .map_err(|e| format!("{}: {e}", d.display()))?
+            .into_iter()
+            .filter(|(o, _)| o == dir)
+            .collect::<Vec<_>>()
+    } else {
+        sfcnet::abc::find_models(dir).map_err(|e| format!("{}: {e}", dir.display()))?
+    };
+    if models.is_empty() {
+        return Err(format!("{}: no models (NAME.obj with NAME_features.yml)", dir.display()));
+    }
+    let cfg = AuditConfig { sharp_deg: sharp_angle, slack_deg: slack };
+    let (mut failed, mut sharp, mut wrong, mut off, mut sharp_edges) = (0, 0, 0, 0, 0);
+    for (obj, yml) in &models {
+        let a = audit_files(obj, yml, &cfg).map_err(|e| e.to_string())?;
+        let name = obj.file_stem().and_then(|s| s.to_str()).unwrap_or("?");
+        let verdict = if a.passed() { "ok" } else { "FAILED" };
+        println!(
+            "{name}: {verdict}: {} triangles, {} boundary / {} non-manifold / {} misoriented edges; {} of {} curves \
+             sharp, {} flags disagree; {} of {} sharp mesh edges on no sharp curve ({} beside slivers unmeasured)",
+            a.triangles,
+            a.boundary_edges,
+            a.nonmanifold_edges,
+            a.misoriented_edges,
+            a.sharp_curves,
+            a.curves,
+            a.disagreements.len(),
+            a.sharp_mesh_edges_off_curve,
+            a.sharp_mesh_edges,
+            a.sliver_edges
+        );
+        for d in &a.disagreements {
+            println!(
+                "  curve {} ({}): flagged {}, measures {:.1} degrees",
+                d.index,
+                d.kind,
+                if d.flagged_sharp { "sharp" } else { "smooth" },
+                d.measured_deg
+            );
+        }
+        failed += usize::from(!a.passed());
+        sharp += a.sharp_curves;
+        wrong += a.disagreements.len();
+        off += a.sharp_mesh_edges_off_curve;
+        sharp_edges += a.sharp_mesh_edges;
+    }
+    println!(
+        "{} models, {failed} failed; {sharp} sharp curves, {wrong} flags disagree with the mesh; {off} of \
+         {sharp_edges} sharp mesh edges on no sharp curve",
+        models.len()
+    );
+    if failed > 0 && !report {
+        return Err(format!("{failed} of {} models failed the check", models.len()));
+    }
+    Ok(())
 }

@@ -4,7 +4,16 @@ use std::path::PathBuf;
 
 use clap::Args;
 use sfcnet::detect::Detector;
-use sfcnet::eval::{EvalParams, evaluate};
+use sfcnet::eval::{EvalParams, Sampling, evaluate};
+
+/// `--sampling`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SamplingArg {
+    /// Area-uniform points, uniform noise per coordinate.
+    Uniform,
+    /// The virtual scanner.
+    Scan,
+}
 
 use crate::{Method, ModelArgs};
 
@@ -18,7 +27,12 @@ pub struct EvalArgs {
     method: Vec<Method>,
     #[command(flatten)]
     model: ModelArgs,
-    /// Uniform noise half-width (normalised units).
+    /// How clouds are taken: area-uniform points with uniform noise, or the virtual scanner
+    /// (1-4 views, occlusion, noise along the ray, grazing dropout, 0.5 % outliers).
+    #[arg(long, value_enum, default_value = "uniform")]
+    sampling: SamplingArg,
+    /// Noise: the uniform half-width, or the scanner's deviation along the ray (normalised
+    /// units).
     #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_NOISE)]
     noise: f32,
     /// Label threshold d_max (normalised units).
@@ -67,6 +81,10 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         seed: a.seed,
         extract_tolerance: a.extract.then_some(a.match_tol),
         max_models: a.max_models,
+        sampling: match a.sampling {
+            SamplingArg::Uniform => Sampling::Uniform,
+            SamplingArg::Scan => Sampling::Scan(sfcnet::scan::ScanParams::default()),
+        },
     };
     let n = sfcnet::abc::find_models(&a.data).map(|m| m.len().min(a.max_models.unwrap_or(usize::MAX))).unwrap_or(0);
     let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
@@ -74,9 +92,13 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     println!(
-        "{} models, {} points each, noise {}, d_max {}, seed {}{}",
+        "{} models, {} {} points each, noise {}, d_max {}, seed {}{}",
         report.models,
         a.points,
+        match a.sampling {
+            SamplingArg::Uniform => "area-uniform",
+            SamplingArg::Scan => "scanned",
+        },
         a.noise,
         a.dmax,
         a.seed,

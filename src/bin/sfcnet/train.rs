@@ -53,6 +53,10 @@ pub struct TrainArgs {
     /// Largest per-cloud noise half-width (drawn uniformly from [0, this]).
     #[arg(long, default_value_t = 0.02)]
     noise_max: f32,
+    /// Share of the training clouds taken by the virtual scanner instead of area-uniform
+    /// sampling (0 to 1; see `sfcnet::scan`).
+    #[arg(long, default_value_t = 0.0)]
+    scan_share: f32,
     /// Label threshold of the oracle (normalised units).
     #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_DMAX)]
     dmax: f32,
@@ -165,6 +169,10 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.max_models = a.max_models;
     cfg.val_models = a.val_models;
     cfg.noise_max = a.noise_max;
+    if !(0.0..=1.0).contains(&a.scan_share) {
+        return Err(format!("--scan-share {}: need a share between 0 and 1", a.scan_share));
+    }
+    cfg.scan_share = a.scan_share;
     cfg.d_max = a.dmax;
     cfg.oracle = !a.no_oracle;
     cfg.displacement = !a.no_displacement;

@@ -18,6 +18,8 @@
 //! - a `BSpline` uses `degree`, `knots`, `poles`, `weights` (when `rational`) and `periodic`
 //!   (or `closed` with a `poles + 1` knot vector); degree 1 is the polyline through its poles.
 
+pub mod audit;
+
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
