@@ -86,7 +86,8 @@ rm -rf target/sfcnet-install target/consumer-build
 cmake --install target/cpp-build --prefix "$PWD/target/sfcnet-install"
 cmake -S cpp/examples -B target/consumer-build -DCMAKE_PREFIX_PATH="$PWD/target/sfcnet-install" -DCMAKE_BUILD_TYPE=Release
 cmake --build target/consumer-build -j2
-target/release/sfcnet detect --method classic --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
+# Every interface's defaults: the learned method with the embedded model.
+target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
 cli=$(awk '{print $2}' target/cli.txt)
 pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd target/part_mesh.ply | awk '/points sharp/ {print $1}')
 grep -aq "element face" target/part_mesh.ply || { echo "the PCL example wrote no mesh"; exit 1; }

@@ -17,7 +17,7 @@ use std::cell::RefCell;
 use std::ffi::{CString, c_char};
 use std::panic::{AssertUnwindSafe, catch_unwind};
 
-use crate::detect::{ClassicDetector, ClassicParams, Features, Threshold, detect_cloud};
+use crate::detect::{ConfigError, DetectorConfig, Features, Method, Thinning, detect_cloud};
 
 /// Status codes of every C function.
 #[repr(C)]
@@ -54,7 +54,7 @@ pub enum sfcnet_method {
 #[derive(Debug, Clone, Copy)]
 pub struct sfcnet_params {
     /// Which detector: a `sfcnet_method` value (kept as an integer so that an unknown value
-    /// from C is an error, not undefined behaviour).
+    /// from C is an error, not undefined behaviour); the default is the learned method.
     pub method: u32,
     /// Neighbours per point (≥ 3).
     pub k: u32,
@@ -157,21 +157,21 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
         if params.is_null() {
             return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "params is NULL");
         }
-        let d = ClassicParams::default();
-        let (floor, spread) = match d.threshold {
-            Threshold::Adaptive { floor, spread } => (floor, spread),
-            Threshold::Fixed(_) => (crate::detect::classic::DEFAULT_FLOOR, crate::detect::classic::DEFAULT_SPREAD),
-        };
+        // Every interface's defaults: DetectorConfig's (the learned method, embedded model).
+        let d = DetectorConfig::default();
         let p = sfcnet_params {
-            method: sfcnet_method::SFCNET_METHOD_CLASSIC as u32,
+            method: match d.method {
+                Method::Classic => sfcnet_method::SFCNET_METHOD_CLASSIC,
+                Method::Learned => sfcnet_method::SFCNET_METHOD_LEARNED,
+            } as u32,
             k: d.k as u32,
-            threshold: -1.0,
-            adaptive_floor: floor,
-            adaptive_spread: spread,
+            threshold: d.threshold.unwrap_or(-1.0),
+            adaptive_floor: d.adaptive_floor,
+            adaptive_spread: d.adaptive_spread,
             skip_non_finite: 1,
-            passes: crate::learned::DEFAULT_PASSES as u32,
-            thin: -1,
-            refine: 1,
+            passes: d.passes as u32,
+            thin: d.thinning.to_signed(),
+            refine: i32::from(d.refine),
         };
         // SAFETY: checked non-NULL; the caller guarantees it is writable.
         unsafe { params.write(p) };
@@ -262,49 +262,13 @@ impl Input {
         self.finite.iter().map(|&i| self.all[i]).collect()
     }
 
-    /// Runs the chosen detector on the finite points.
-    fn detect(&self) -> Result<Features, Failure> {
+    /// The library configuration of the parameters.
+    fn config(&self) -> Result<DetectorConfig, Failure> {
         use sfcnet_status::*;
         let p = &self.params;
-        let threshold = if p.threshold < 0.0 {
-            Threshold::Adaptive { floor: p.adaptive_floor, spread: p.adaptive_spread }
-        } else {
-            Threshold::Fixed(p.threshold)
-        };
-        let detector: Box<dyn crate::detect::Detector> = match p.method {
-            m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => {
-                Box::new(ClassicDetector::new(ClassicParams { k: p.k as usize, threshold }))
-            }
-            m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => {
-                let det = crate::learned::LearnedDetector::embedded()
-                    .or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))?
-                    .with_passes(p.passes as usize)
-                    .or_else(|_| {
-                        let max = crate::learned::MAX_PASSES;
-                        fail(
-                            SFCNET_ERROR_INVALID_ARGUMENT,
-                            format!("params.passes = {} must lie in 1..={max}", p.passes),
-                        )
-                    })?;
-                let det = match p.thin {
-                    n if n < 0 => det,
-                    0 => det.with_thinning(None).or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
-                    n => det
-                        .with_thinning(Some(usize::try_from(n).unwrap_or(usize::MAX)))
-                        .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
-                };
-                let det = det
-                    .with_refinement((p.refine != 0).then(crate::learned::refine::Refinement::default))
-                    .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?;
-                if p.threshold < 0.0 {
-                    Box::new(det)
-                } else {
-                    Box::new(
-                        det.with_threshold(p.threshold)
-                            .or_else(|e| fail(SFCNET_ERROR_INVALID_ARGUMENT, e.to_string()))?,
-                    )
-                }
-            }
+        let method = match p.method {
+            m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => Method::Classic,
+            m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => Method::Learned,
             m => {
                 return fail(
                     SFCNET_ERROR_INVALID_ARGUMENT,
@@ -312,6 +276,26 @@ impl Input {
                 );
             }
         };
+        Ok(DetectorConfig {
+            method,
+            k: p.k as usize,
+            passes: p.passes as usize,
+            thinning: Thinning::from_signed(p.thin),
+            refine: p.refine != 0,
+            adaptive_floor: p.adaptive_floor,
+            adaptive_spread: p.adaptive_spread,
+            ..DetectorConfig::default()
+        }
+        .with_signed_threshold(p.threshold as f64))
+    }
+
+    /// Runs the chosen detector on the finite points.
+    fn detect(&self) -> Result<Features, Failure> {
+        use sfcnet_status::*;
+        let detector = self.config()?.build().or_else(|e| match e {
+            ConfigError::Invalid { .. } => fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params: {e}")),
+            ConfigError::Model(_) => fail(SFCNET_ERROR_DETECTION, e.to_string()),
+        })?;
         detect_cloud(&self.points(), detector.as_ref()).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
     }
 }
@@ -577,8 +561,8 @@ pub unsafe extern "C" fn sfcnet_handoff(
             &f,
             crate::handoff::SharpPoints::Replace,
             (n_points > 0).then_some(n_points),
-            12,
-            0,
+            crate::handoff::DEFAULT_NORMAL_K,
+            crate::handoff::DEFAULT_SEED,
         )
         .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))?;
         let sharp = h.attribute("sharp").map(|a| a.to_f64().iter().map(|&v| v as u8).collect()).unwrap_or_default();

@@ -167,6 +167,11 @@ pub enum SharpPoints {
     Join,
 }
 
+/// Neighbours of the PCA normals of the hand-off cloud, at every entry point's default.
+pub const DEFAULT_NORMAL_K: usize = 12;
+/// Seed of the hand-off's farthest-point subsample, at every entry point's default.
+pub const DEFAULT_SEED: u64 = 0;
+
 /// The reconstruction-ready cloud: positions (consolidated per `mode`), farthest-point
 /// subsampled to `n_points` (all when `None`), PCA normals from `k` neighbours of the input
 /// surface oriented consistently (a consolidated point keeps its original point's normal), and

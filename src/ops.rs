@@ -6,8 +6,8 @@
 use thiserror::Error;
 
 use crate::cloud::PointCloud;
-use crate::detect::{ClassicDetector, ClassicParams, Threshold, detect_cloud};
-use crate::handoff::{SharpPoints, handoff_cloud};
+use crate::detect::{DetectorConfig, Method, Thinning, detect_cloud};
+use crate::handoff::{DEFAULT_NORMAL_K as NORMAL_K, DEFAULT_SEED as HANDOFF_SEED, SharpPoints, handoff_cloud};
 use crate::neighbors::farthest_point_sampling;
 use crate::normalize::Normalization;
 
@@ -408,7 +408,7 @@ pub fn registry() -> Vec<OpSpec> {
                 name: "k",
                 human: "Neighbours per point",
                 kind: ParamType::Int { min: 3, max: 1024 },
-                default: Value::Int(12),
+                default: Value::Int(NORMAL_K as i64),
                 help: "Neighbourhood size.",
             }],
         },
@@ -547,7 +547,7 @@ fn primitives_of(
     cloud: &PointCloud,
     values: &[(&'static str, Value)],
 ) -> Result<(Normalization, Vec<crate::extract::Primitive>, Vec<i32>), String> {
-    let f = detect_cloud(cloud.positions(), detector(values)?.as_ref()).map_err(|e| e.to_string())?;
+    let f = features(cloud, values)?;
     let norm = f.normalization;
     let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
     let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
@@ -615,25 +615,31 @@ fn float(values: &[(&'static str, Value)], name: &str) -> f64 {
     }
 }
 
-fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::Detector>, String> {
-    let t = float(values, "threshold");
-    if matches!(get(values, "method"), Value::Enum(m) if m == "classic") {
-        let threshold = if t < 0.0 { Threshold::default() } else { Threshold::Fixed(t as f32) };
-        return Ok(Box::new(ClassicDetector::new(ClassicParams { k: int(values, "k") as usize, threshold })));
+/// The library configuration of the declared detection parameters ([`detection_params`]).
+fn detector_config(values: &[(&'static str, Value)]) -> DetectorConfig {
+    let method = if matches!(get(values, "method"), Value::Enum(m) if m == "classic") {
+        Method::Classic
+    } else {
+        Method::Learned
+    };
+    DetectorConfig {
+        method,
+        k: usize::try_from(int(values, "k")).unwrap_or(0),
+        passes: usize::try_from(int(values, "passes")).unwrap_or(0),
+        thinning: Thinning::from_signed(int(values, "thin")),
+        refine: matches!(get(values, "refine"), Value::Bool(true)),
+        ..DetectorConfig::default()
     }
-    let det = crate::learned::LearnedDetector::embedded()
-        .and_then(|d| d.with_passes(int(values, "passes") as usize))
-        .and_then(|d| match int(values, "thin") {
-            n if n < 0 => Ok(d),
-            0 => d.with_thinning(None),
-            n => d.with_thinning(Some(n as usize)),
-        })
-        .and_then(|d| {
-            let on = matches!(get(values, "refine"), Value::Bool(true));
-            d.with_refinement(on.then(crate::learned::refine::Refinement::default))
-        })
-        .map_err(|e| e.to_string())?;
-    if t < 0.0 { Ok(Box::new(det)) } else { Ok(Box::new(det.with_threshold(t as f32).map_err(|e| e.to_string())?)) }
+    .with_signed_threshold(float(values, "threshold"))
+}
+
+fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::Detector>, String> {
+    detector_config(values).build().map_err(|e| e.to_string())
+}
+
+/// The features of `cloud`: those it carries (`sharp`, `dx dy dz`), else detected.
+fn features(cloud: &PointCloud, values: &[(&'static str, Value)]) -> Result<crate::detect::Features, String> {
+    crate::detect::features_of(cloud, &detector_config(values)).map_err(|e| e.to_string())
 }
 
 /// The bounding-box diagonal of `points` (0 for an empty cloud): the reference of percentage
@@ -687,10 +693,9 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
             Ok(cloud.clone())
         }
         "reconstruction_handoff" => {
-            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
-                .map_err(|e| fail(e.to_string()))?;
+            let f = features(cloud, values).map_err(fail)?;
             let n = int(values, "points") as usize;
-            let out = handoff_cloud(cloud, &f, SharpPoints::Replace, (n > 0).then_some(n), 12, 0)
+            let out = handoff_cloud(cloud, &f, SharpPoints::Replace, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED)
                 .map_err(|e| fail(e.to_string()))?;
             let p = crate::handoff::PoissonParams { depth: int(values, "depth") as u32, ..Default::default() };
             let script = text(values, "script");
@@ -766,12 +771,12 @@ pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) ->
             crate::output::annotate(cloud, &f).map_err(|e| fail(e.to_string()))
         }
         "consolidate" => {
-            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
-                .map_err(|e| fail(e.to_string()))?;
+            let f = features(cloud, values).map_err(fail)?;
             let mode =
                 if matches!(get(values, "join"), Value::Bool(true)) { SharpPoints::Join } else { SharpPoints::Replace };
             let n = int(values, "points") as usize;
-            handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), 12, 0).map_err(|e| fail(e.to_string()))
+            handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED)
+                .map_err(|e| fail(e.to_string()))
         }
         "extract_primitives" => {
             let (_, _, id) = primitives_of(cloud, values).map_err(fail)?;

@@ -86,22 +86,135 @@ impl Scalar {
     }
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A pipeline file: an object with `pipeline` (and `version`), or, as PDAL also takes, a bare
+/// list of stages.
+#[derive(Debug)]
 struct FileDef {
     version: Option<Spanned<u32>>,
-    pipeline: Vec<Spanned<StageDef>>,
+    pipeline: Vec<Spanned<StageEntry>>,
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+impl<'de> Deserialize<'de> for FileDef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = FileDef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a mapping with `pipeline` (and `version`), or a list of stages")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<FileDef, A::Error> {
+                let mut pipeline = Vec::new();
+                while let Some(s) = seq.next_element()? {
+                    pipeline.push(s);
+                }
+                Ok(FileDef { version: None, pipeline })
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<FileDef, A::Error> {
+                let (mut version, mut pipeline) = (None, None);
+                while let Some(k) = map.next_key::<String>()? {
+                    match k.as_str() {
+                        "version" => version = Some(map.next_value()?),
+                        "pipeline" => pipeline = Some(map.next_value()?),
+                        other => {
+                            return Err(serde::de::Error::unknown_field(other, &["version", "pipeline"]));
+                        }
+                    }
+                }
+                let pipeline = pipeline.ok_or_else(|| serde::de::Error::missing_field("pipeline"))?;
+                Ok(FileDef { version, pipeline })
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// A stage as written: a bare file name (a reader first, a writer last, by its extension, as
+/// PDAL reads it), or a mapping.
+#[derive(Debug)]
+enum StageEntry {
+    File(String),
+    Stage(StageDef),
+}
+
+/// A stage mapping: `type`, `tag`, `inputs` (a list, or one tag), and options either beside
+/// `type` (PDAL's form) or under `options`.
+#[derive(Debug, Default)]
 struct StageDef {
-    #[serde(rename = "type")]
-    kind: Spanned<String>,
+    kind: Option<Spanned<String>>,
     tag: Option<Spanned<String>>,
     inputs: Option<Vec<Spanned<String>>>,
-    #[serde(default)]
-    options: HashMap<Spanned<String>, Spanned<Scalar>>,
+    options: Vec<(Spanned<String>, Spanned<Scalar>)>,
+}
+
+/// `inputs`: a list of tags, or one tag (placed where the `inputs` value is).
+enum InputsDef {
+    Many(Vec<Spanned<String>>),
+    One(String),
+}
+
+impl<'de> Deserialize<'de> for InputsDef {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        // A visitor, not an untagged enum: serde's buffering would drop the places.
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = InputsDef;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a tag or a list of tags")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<InputsDef, E> {
+                Ok(InputsDef::One(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<InputsDef, A::Error> {
+                let mut v = Vec::new();
+                while let Some(s) = seq.next_element()? {
+                    v.push(s);
+                }
+                Ok(InputsDef::Many(v))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+impl<'de> Deserialize<'de> for StageEntry {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = StageEntry;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a stage: a mapping with `type`, or a file name")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<StageEntry, E> {
+                Ok(StageEntry::File(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<StageEntry, A::Error> {
+                let mut def = StageDef::default();
+                while let Some(k) = map.next_key::<Spanned<String>>()? {
+                    match k.value.as_str() {
+                        "type" => def.kind = Some(map.next_value()?),
+                        "tag" => def.tag = Some(map.next_value()?),
+                        "inputs" => {
+                            let v: Spanned<InputsDef> = map.next_value()?;
+                            def.inputs = Some(match v.value {
+                                InputsDef::Many(list) => list,
+                                InputsDef::One(tag) => vec![Spanned::new(tag, v.referenced, v.defined)],
+                            });
+                        }
+                        "options" => {
+                            let nested: HashMap<Spanned<String>, Spanned<Scalar>> = map.next_value()?;
+                            def.options.extend(nested);
+                        }
+                        _ => {
+                            let v: Spanned<Scalar> = map.next_value()?;
+                            def.options.push((k, v));
+                        }
+                    }
+                }
+                Ok(StageEntry::Stage(def))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// One validated stage.
@@ -186,10 +299,49 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
     }
     let types: Vec<String> = stage_types().into_iter().map(|(k, _)| k).collect();
     let mut stages: Vec<Stage> = Vec::new();
+    let last = file.pipeline.len() - 1;
     for (i, sd) in file.pipeline.iter().enumerate() {
-        let def = &sd.value;
-        let (line, col) = (def.kind.referenced.line(), def.kind.referenced.column());
-        let kind = def.kind.value.as_str();
+        let (line, col) = (sd.referenced.line(), sd.referenced.column());
+        let file_stage;
+        let def = match &sd.value {
+            StageEntry::Stage(d) => d,
+            StageEntry::File(name) => {
+                let ext = Path::new(name).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+                let ext = if ext == "txt" { "xyz".to_string() } else { ext };
+                let role = match i {
+                    0 => "readers",
+                    i if i == last => "writers",
+                    _ => {
+                        return Err(at(
+                            line,
+                            col,
+                            format!(
+                                "a bare file name (`{name}`) is a reader as the first stage or a writer as the last; write `type:` here"
+                            ),
+                        ));
+                    }
+                };
+                let kind = format!("{role}.{ext}");
+                if op_of(&kind).is_none() {
+                    return Err(at(line, col, format!("`{name}`: no {role} stage for the extension `.{ext}`")));
+                }
+                let span = |value: String| Spanned { value, referenced: sd.referenced, defined: sd.defined };
+                file_stage = StageDef {
+                    kind: Some(span(kind)),
+                    options: vec![(
+                        span("filename".into()),
+                        Spanned { value: Scalar::Text(name.clone()), referenced: sd.referenced, defined: sd.defined },
+                    )],
+                    ..StageDef::default()
+                };
+                &file_stage
+            }
+        };
+        let Some(kind_def) = &def.kind else {
+            return Err(at(line, col, "a stage needs a `type` (or is a bare file name)".into()));
+        };
+        let (line, col) = (kind_def.referenced.line(), kind_def.referenced.column());
+        let kind = kind_def.value.as_str();
         let op = op_of(kind)
             .ok_or_else(|| at(line, col, format!("unknown stage type `{kind}`; valid: {}", types.join(", "))))?;
         let tag = def.tag.as_ref().map_or_else(|| format!("stage{}", i + 1), |t| t.value.clone());
@@ -240,8 +392,12 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
             }
         };
         let mut values: Vec<(&'static str, Value)> = op.params.iter().map(|p| (p.name, p.default.clone())).collect();
-        let mut opts: Vec<(&Spanned<String>, &Spanned<Scalar>)> = def.options.iter().collect();
+        let mut opts: Vec<(&Spanned<String>, &Spanned<Scalar>)> = def.options.iter().map(|(k, v)| (k, v)).collect();
         opts.sort_by_key(|(k, _)| (k.referenced.line(), k.referenced.column()));
+        if let Some(w) = opts.windows(2).find(|w| w[0].0.value == w[1].0.value) {
+            let k = w[1].0;
+            return Err(at(k.referenced.line(), k.referenced.column(), format!("option `{}` is given twice", k.value)));
+        }
         let known = || op.params.iter().map(|p| p.name).collect::<Vec<_>>().join(", ");
         let mut seen_filename = false;
         for (k, v) in opts {
@@ -459,40 +615,59 @@ pub fn json_schema() -> serde_json::Value {
         .into_iter()
         .filter_map(|(kind, op)| find(op).ok().map(|o| (kind, o)))
         .map(|(kind, op)| {
-            let props: serde_json::Map<String, serde_json::Value> = op.params.iter().map(|p| (p.name.to_string(), param(p))).collect();
-            let mut opts = json!({"type": "object", "additionalProperties": false, "properties": props});
-            if op.params.iter().any(|p| p.name == "filename") {
+            let props: serde_json::Map<String, serde_json::Value> =
+                op.params.iter().map(|p| (p.name.to_string(), param(p))).collect();
+            let mut opts = json!({"type": "object", "additionalProperties": false, "properties": props.clone()});
+            let has_file = op.params.iter().any(|p| p.name == "filename");
+            if has_file {
                 opts["required"] = json!(["filename"]);
+            }
+            // PDAL's form: the options beside `type`, or nested under `options`.
+            let mut properties = json!({
+                "type": {"const": kind},
+                "tag": {"type": "string", "minLength": 1},
+                "inputs": {"oneOf": [
+                    {"type": "array", "items": {"type": "string"}, "maxItems": if op.name == "read" { 0 } else { 1 }},
+                    {"type": "string"}
+                ]},
+                "options": opts
+            });
+            for (k, v) in props {
+                properties[k] = v;
             }
             let mut stage = json!({
                 "type": "object",
                 "description": op.description,
                 "additionalProperties": false,
                 "required": ["type"],
-                "properties": {
-                    "type": {"const": kind},
-                    "tag": {"type": "string", "minLength": 1},
-                    "inputs": {"type": "array", "items": {"type": "string"}, "maxItems": if op.name == "read" { 0 } else { 1 }},
-                    "options": opts
-                }
+                "properties": properties
             });
-            if op.params.iter().any(|p| p.name == "filename") {
-                stage["required"] = json!(["type", "options"]);
+            if has_file {
+                stage["anyOf"] = json!([{"required": ["filename"]}, {"required": ["options"]}]);
             }
             stage
         })
         .collect();
+    let mut items = stages;
+    items.push(json!({
+        "type": "string",
+        "description": "A bare file name: a reader as the first stage, a writer as the last, by its extension.",
+        "pattern": "\\.(ply|pcd|xyz|txt|obj|png)$"
+    }));
+    let list = json!({"type": "array", "minItems": 1, "items": {"oneOf": items}});
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "https://github.com/sfcnet/sfcnet/docs/pipeline.schema.json",
         "title": "sfcnet pipeline",
         "description": "A YAML (or JSON) pipeline for `sfcnet pipeline run`: stages run in order, each on the output of the previous stage or of the stage its `inputs` names. See docs/pipelines.md.",
-        "type": "object",
-        "additionalProperties": false,
-        "required": ["pipeline"],
-        "properties": {
-            "version": {"const": VERSION},
-            "pipeline": {"type": "array", "minItems": 1, "items": {"oneOf": stages}}
-        }
+        "oneOf": [
+            {
+                "type": "object",
+                "additionalProperties": false,
+                "required": ["pipeline"],
+                "properties": {"version": {"const": VERSION}, "pipeline": list}
+            },
+            list
+        ]
     })
 }

@@ -198,3 +198,25 @@ fn crop_through_the_three_entry_points() {
     assert!(ra.len() > 100 && ra.len() < 5000);
     assert!(ra == read_cloud(&b, None).unwrap() && ra == read_cloud(&c, None).unwrap(), "entry points differ");
 }
+
+#[test]
+fn consolidate_reuses_the_features_a_detected_cloud_carries() {
+    let d = tempfile::tempdir().unwrap();
+    let p = |n: &str| d.path().join(n).to_str().unwrap().to_string();
+    let sf = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(args).status().unwrap().success();
+    // Classic labels, then the registry's consolidate with its default (learned) method: the
+    // cloud's own labels are kept, as `sfcnet consolidate` keeps them, not detected again.
+    assert!(sf(&["detect", "-q", EXAMPLE, "--method", "classic", "-o", &p("classic.ply")]));
+    assert!(sf(&["filter", "-q", "consolidate", &p("classic.ply"), "-o", &p("a.ply")]));
+    assert!(sf(&["consolidate", "-q", &p("classic.ply"), "-o", &p("b.ply")]));
+    let (a, b) = (
+        read_cloud(d.path().join("a.ply").as_path(), None).unwrap(),
+        read_cloud(d.path().join("b.ply").as_path(), None).unwrap(),
+    );
+    assert!(a == b, "filter consolidate and consolidate differ on a detected cloud");
+    let classic = read_cloud(d.path().join("classic.ply").as_path(), None).unwrap();
+    let sharp = |c: &PointCloud| c.attribute("sharp").unwrap().to_f64();
+    assert_eq!(sharp(&a), sharp(&classic), "the cloud's labels were not kept");
+    // The classic detector does not displace: the positions are the input's.
+    assert_eq!(a.positions(), classic.positions());
+}

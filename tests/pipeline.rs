@@ -184,7 +184,7 @@ import json, sys, yaml, jsonschema
 schema = json.load(open(sys.argv[1]))
 jsonschema.Draft202012Validator.check_schema(schema)
 for f in sys.argv[2:]:
-    jsonschema.validate(yaml.safe_load(open(f)), schema)
+    jsonschema.validate(yaml.safe_load(open(f)), schema)  # JSON is YAML too
 bad = yaml.safe_load(open(sys.argv[2]))
 bad["pipeline"][1]["options"] = {"k": "many"}
 try:
@@ -197,7 +197,79 @@ except jsonschema.ValidationError:
         .args(["-c", script])
         .arg(format!("{ROOT}/docs/pipeline.schema.json"))
         .arg(format!("{ROOT}/examples/pipelines/primitives_and_handoff.yaml"))
+        .arg(format!("{ROOT}/examples/pipelines/primitives_and_handoff.json"))
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A stage as (type, tag, input, values), for comparing two spellings.
+type StageSummary = (String, String, Option<usize>, Vec<(&'static str, sfcnet::ops::Value)>);
+
+/// The stages of a pipeline, summarised.
+fn stages(text: &str, origin: &str) -> Vec<StageSummary> {
+    let p = sfcnet::pipeline::parse(text, origin, &[]).unwrap_or_else(|e| panic!("{origin}: {e}"));
+    p.stages.into_iter().map(|s| (s.kind, s.tag, s.input, s.values)).collect()
+}
+
+#[test]
+fn pdal_form_yaml_and_json_read_as_the_nested_form() {
+    let nested = r#"
+pipeline:
+  - type: readers.ply
+    tag: raw
+    options: {filename: in.ply}
+  - type: filters.sharp_features
+    options: {method: classic, k: 16}
+  - type: filters.primitives
+    inputs: [raw]
+  - type: writers.pcd
+    options: {filename: out.pcd}
+"#;
+    // PDAL's own spellings: options beside `type`, one input as a string, bare file names as
+    // the first (reader) and last (writer) stages, and the same as JSON, with or without the
+    // enclosing object.
+    let pdal = r#"
+pipeline:
+  - type: readers.ply
+    tag: raw
+    filename: in.ply
+  - type: filters.sharp_features
+    method: classic
+    k: 16
+  - type: filters.primitives
+    inputs: raw
+  - out.pcd
+"#;
+    let json = r#"{"pipeline": [{"type": "readers.ply", "tag": "raw", "filename": "in.ply"},
+        {"type": "filters.sharp_features", "options": {"method": "classic"}, "k": 16},
+        {"type": "filters.primitives", "inputs": ["raw"]}, "out.pcd"]}"#;
+    let want = stages(nested, "nested.yaml");
+    assert_eq!(stages(pdal, "pdal.yaml"), want);
+    assert_eq!(stages(json, "pdal.json"), want);
+    let bare = r#"["in.ply", {"type": "filters.sharp_features", "method": "classic", "k": 16}, "out.pcd"]"#;
+    let got = stages(bare, "bare.json");
+    assert_eq!((got[0].0.as_str(), got[2].0.as_str()), ("readers.ply", "writers.pcd"));
+    assert_eq!(got[1].3, want[1].3);
+    // Mistakes in the new forms are placed and explained like the others.
+    let err = |t: &str| sfcnet::pipeline::parse(t, "p.yaml", &[]).unwrap_err().to_string();
+    let e = err("pipeline:\n  - in.ply\n  - mid.ply\n  - out.ply\n");
+    assert!(e.contains("p.yaml:3:") && e.contains("first stage or a writer as the last"), "{e}");
+    let e = err("pipeline:\n  - in.ply\n  - type: filters.sharp_features\n    k: 16\n    options: {k: 8}\n");
+    assert!(e.contains("option `k` is given twice"), "{e}");
+    let e = err("pipeline:\n  - in.ply\n  - type: filters.sharp_features\n    kk: 16\n");
+    assert!(e.contains("p.yaml:4:5") && e.contains("no option `kk`"), "{e}");
+    let e = err("pipeline:\n  - in.ply\n  - tag: x\n");
+    assert!(e.contains("p.yaml:3:") && e.contains("needs a `type`"), "{e}");
+    let e = err("pipeline:\n  - in.las\n");
+    assert!(e.contains("no readers stage for the extension `.las`"), "{e}");
+}
+
+#[test]
+fn the_json_example_is_the_yaml_example() {
+    let read = |f: &str| std::fs::read_to_string(format!("{ROOT}/examples/pipelines/{f}")).unwrap();
+    assert_eq!(
+        stages(&read("primitives_and_handoff.json"), "json"),
+        stages(&read("primitives_and_handoff.yaml"), "yaml")
+    );
 }

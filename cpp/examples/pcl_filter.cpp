@@ -18,7 +18,7 @@ int main(int argc, char** argv) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   if (pcl::io::loadPCDFile(argv[1], *cloud) != 0) return 1;
 
-  sfcnet::SharpFeatureDetection<pcl::PointXYZ> detect;  // defaults: classic detector, k = 24
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> detect;  // defaults: the learned method, as the CLI's
   detect.setInputCloud(cloud);
   pcl::Indices sharp;
   detect.filter(sharp);

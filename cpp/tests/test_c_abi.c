@@ -61,6 +61,10 @@ int main(void) {
   sfcnet_params params;
   CHECK(sfcnet_params_default(&params) == SFCNET_OK);
   CHECK(params.k == 24 && params.threshold < 0.0f && params.skip_non_finite == 1);
+  /* Every interface's default is the learned method with the embedded model; the checks on the
+     noise-free cube below are the classic detector's. */
+  CHECK(params.method == SFCNET_METHOD_LEARNED && params.passes == 3 && params.thin == -1 && params.refine == 1);
+  params.method = SFCNET_METHOD_CLASSIC;
 
   /* Correct use: edges found, face centres smooth. */
   sfcnet_result *r = NULL;

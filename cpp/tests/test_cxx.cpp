@@ -30,7 +30,11 @@ int main() {
           q[(axis + 2) % 3] = -1.0f + (2.0f * b + 1.0f) / g;
           xyz.insert(xyz.end(), q, q + 3);
         }
-  rust::Box<sfcnet::rs::Detection> d = sfcnet::rs::detect(rust::Slice<const float>(xyz.data(), xyz.size()), 24, -1.0f);
+  // The classic detector on a noise-free cube: every point next to an edge, none far from one.
+  sfcnet::rs::Config classic = sfcnet::rs::default_config();
+  classic.method = 0;
+  const rust::Slice<const float> cube(xyz.data(), xyz.size());
+  rust::Box<sfcnet::rs::Detection> d = sfcnet::rs::detect(cube, classic);
   CHECK(d->size() == xyz.size() / 3);
   const auto labels = d->labels();
   std::size_t near = 0, near_hit = 0, far_hit = 0;
@@ -47,12 +51,24 @@ int main() {
   CHECK(near > 0 && near_hit == near);
   CHECK(far_hit == 0);
   CHECK(d->consolidated().size() == xyz.size());
+  CHECK(d->displacements().size() == xyz.size());
+  // The defaults are every interface's: the learned method, which moves sharp points.
+  const sfcnet::rs::Config def = sfcnet::rs::default_config();
+  CHECK(def.method == 1 && def.passes == 3 && def.thin == -1 && def.refine && def.threshold < 0);
+  rust::Box<sfcnet::rs::Detection> l = sfcnet::rs::detect(cube, def);
+  std::size_t moved = 0;
+  for (std::size_t i = 0; i < l->size(); ++i) {
+    const float* dv = &l->displacements()[3 * i];
+    if (l->labels()[i] && std::fabs(dv[0]) + std::fabs(dv[1]) + std::fabs(dv[2]) > 0) ++moved;
+    if (!l->labels()[i]) CHECK(dv[0] == 0 && dv[1] == 0 && dv[2] == 0);
+  }
+  CHECK(l->sharp_count() > 0 && moved > l->sharp_count() / 2);
   CHECK(std::string(sfcnet::rs::version()) == "0.1.0");
   // Errors become exceptions carrying the library's message.
   bool thrown = false;
   try {
     const float two[6] = {0, 0, 0, 1, 1, 1};
-    sfcnet::rs::detect(rust::Slice<const float>(two, 6), 24, -1.0f);
+    sfcnet::rs::detect(rust::Slice<const float>(two, 6), classic);
   } catch (const rust::Error& e) {
     thrown = std::string(e.what()).find("at least 3") != std::string::npos;
   }
@@ -60,9 +76,18 @@ int main() {
   thrown = false;
   try {
     const float bad[4] = {0, 0, 0, 1};
-    sfcnet::rs::detect(rust::Slice<const float>(bad, 4), 24, -1.0f);
+    sfcnet::rs::detect(rust::Slice<const float>(bad, 4), classic);
   } catch (const rust::Error& e) {
     thrown = std::string(e.what()).find("multiple of 3") != std::string::npos;
+  }
+  CHECK(thrown);
+  thrown = false;
+  try {
+    sfcnet::rs::Config wrong = def;
+    wrong.passes = 0;
+    sfcnet::rs::detect(cube, wrong);
+  } catch (const rust::Error& e) {
+    thrown = std::string(e.what()).find("passes") != std::string::npos;
   }
   CHECK(thrown);
   if (failures) return 1;

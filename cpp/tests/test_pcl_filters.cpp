@@ -74,7 +74,8 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int 
   const std::vector<int> expected = sharpColumn(out);
   EXPECT_EQ(expected.size(), cloud->size());
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults, as a PCL user would
-  if (learned) det.setMethod(SFCNET_METHOD_LEARNED);
+  EXPECT_EQ(det.getMethod(), SFCNET_METHOD_LEARNED);  // the CLI's default too
+  if (!learned) det.setMethod(SFCNET_METHOD_CLASSIC);
   EXPECT_EQ(det.getPasses(), 3);  // the CLI's default too
   det.setPasses(passes);
   EXPECT_EQ(det.getPasses(), passes);
@@ -92,8 +93,7 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int 
   return sharp.size();
 }
 
-// The filters' default is the classic detector (no model in memory, as fast as a PCL filter
-// usually is); the CLI's default is the learned one, so the classic comparison names it.
+// The classic detector, named on both sides (the default of both is the learned one).
 TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
   const std::size_t nsharp = compareWithCli("--method classic", false);
   EXPECT_GT(nsharp, 100u);
@@ -102,6 +102,7 @@ TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   ASSERT_EQ(pcl::io::loadPCDFile(cliDetect("--method classic"), *cloud), 0);
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> neg(true);
+  neg.setMethod(SFCNET_METHOD_CLASSIC);
   neg.setInputCloud(cloud);
   neg.setNegative(true);
   pcl::Indices smooth;
@@ -116,8 +117,8 @@ TEST(SharpFeatureDetection, LearnedSameLabelsAsTheCli) {
   EXPECT_GT(compareWithCli("--refine false", true, 3, false), 100u);
 }
 
-// The learned method moves sharp points (the classic one does not), so this compares positions
-// that really changed.
+// The defaults on both sides: the learned method moves sharp points (the classic one does not),
+// so this compares positions that really changed.
 TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
   const std::string out = ::testing::TempDir() + "sfcnet_cli.pcd";
   const std::string cons = ::testing::TempDir() + "sfcnet_cons.pcd";
@@ -126,8 +127,8 @@ TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>), expected(new pcl::PointCloud<pcl::PointXYZ>);
   ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
   ASSERT_EQ(pcl::io::loadPCDFile(cons, *expected), 0);
-  sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> f;
-  f.setMethod(SFCNET_METHOD_LEARNED);
+  sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> f;  // defaults, as a PCL user would
+  EXPECT_EQ(f.getMethod(), SFCNET_METHOD_LEARNED);
   f.setInputCloud(cloud);
   pcl::PointCloud<pcl::PointXYZ> got;
   f.filter(got);

@@ -90,7 +90,7 @@ typedef struct sfcnet_result sfcnet_result;
 typedef struct sfcnet_params {
   /*
    Which detector: a `sfcnet_method` value (kept as an integer so that an unknown value
-   from C is an error, not undefined behaviour).
+   from C is an error, not undefined behaviour); the default is the learned method.
    */
   uint32_t method;
   /*

@@ -6,6 +6,7 @@
 //! detector so that callers pass and receive the user's own coordinates.
 
 pub mod classic;
+pub mod config;
 
 use thiserror::Error;
 
@@ -14,6 +15,7 @@ use crate::neighbors::NeighborError;
 use crate::normalize::{Normalization, NormalizeError};
 
 pub use classic::{ClassicDetector, ClassicParams, Threshold};
+pub use config::{ConfigError, DetectorConfig, Method, ModelSource, Thinning};
 
 /// Errors of detection.
 #[derive(Debug, Error, PartialEq)]
@@ -112,4 +114,57 @@ pub fn detect_cloud(points: &[[f32; 3]], detector: &dyn Detector) -> Result<Feat
     }
     let consolidated = consolidate(points, &detection);
     Ok(Features { detection, consolidated, normalization: norm })
+}
+
+/// The features a cloud already carries, as `sfcnet detect` and `sfcnet data label` write
+/// them: a `sharp` attribute, `dx dy dz` displacements (zero where missing) and a `sharpness`
+/// score (the label where missing). `None` when the cloud has no `sharp` attribute.
+///
+/// # Errors
+/// When the cloud cannot be normalised (no finite point).
+pub fn features_from_attributes(cloud: &crate::PointCloud) -> Option<Result<Features, DetectError>> {
+    let sharp = cloud.attribute("sharp")?;
+    let norm = match Normalization::fit(cloud.positions()) {
+        Ok(n) => n,
+        Err(e) => return Some(Err(e.into())),
+    };
+    let n = cloud.len();
+    let d: Vec<Vec<f64>> = ["dx", "dy", "dz"]
+        .iter()
+        .map(|c| cloud.attribute(c).map(|x| x.to_f64()).unwrap_or_else(|| vec![0.0; n]))
+        .collect();
+    let sharp: Vec<bool> = (0..n).map(|i| sharp.get(i) != 0.0).collect();
+    let displacement: Vec<[f32; 3]> =
+        (0..n).map(|i| if sharp[i] { [d[0][i] as f32, d[1][i] as f32, d[2][i] as f32] } else { [0.0; 3] }).collect();
+    let score = cloud.attribute("sharpness").map_or_else(
+        || sharp.iter().map(|&s| s as u8 as f32).collect(),
+        |a| a.to_f64().iter().map(|&x| x as f32).collect(),
+    );
+    let detection = Detection { sharp, score, displacement };
+    let consolidated = consolidate(cloud.positions(), &detection);
+    Some(Ok(Features { detection, consolidated, normalization: norm }))
+}
+
+/// Why [`features_of`] failed.
+#[derive(Debug, Error)]
+pub enum FeaturesError {
+    /// The detector could not be built.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    /// Detection failed.
+    #[error(transparent)]
+    Detect(#[from] DetectError),
+}
+
+/// The features of `cloud`: those it carries ([`features_from_attributes`]), else detected
+/// with the detector `config` builds. What every entry point that consolidates, extracts or
+/// hands off calls, so that a detected cloud is never detected again.
+///
+/// # Errors
+/// [`FeaturesError`] when the detector cannot be built or detection fails.
+pub fn features_of(cloud: &crate::PointCloud, config: &DetectorConfig) -> Result<Features, FeaturesError> {
+    if let Some(f) = features_from_attributes(cloud) {
+        return Ok(f?);
+    }
+    Ok(detect_cloud(cloud.positions(), config.build()?.as_ref())?)
 }

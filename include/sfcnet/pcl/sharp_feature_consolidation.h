@@ -24,7 +24,8 @@ class SharpFeatureConsolidation : public pcl::Filter<PointT> {
   using Ptr = pcl::shared_ptr<SharpFeatureConsolidation<PointT>>;
   using ConstPtr = pcl::shared_ptr<const SharpFeatureConsolidation<PointT>>;
 
-  /// Defaults: the classic detector, k = 24, adaptive threshold, smooth points kept.
+  /// Defaults: every interface's (the learned method with the embedded model, 3 passes), smooth
+  /// points kept.
   SharpFeatureConsolidation() : keep_smooth_(true) {
     sfcnet_params_default(&params_);
     filter_name_ = "SharpFeatureConsolidation";

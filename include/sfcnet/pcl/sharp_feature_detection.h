@@ -33,7 +33,7 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   using Ptr = pcl::shared_ptr<SharpFeatureDetection<PointT>>;
   using ConstPtr = pcl::shared_ptr<const SharpFeatureDetection<PointT>>;
 
-  /// Defaults: the classic detector, k = 24, adaptive threshold.
+  /// Defaults: every interface's (the learned method with the embedded model, 3 passes).
   explicit SharpFeatureDetection(bool extract_removed_indices = false)
       : pcl::FilterIndices<PointT>(extract_removed_indices), params_(defaults()) {
     filter_name_ = "SharpFeatureDetection";
@@ -45,7 +45,7 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   /// Fixed sharpness threshold in [0,1]; a negative value selects the adaptive threshold.
   void setThreshold(float t) { params_.threshold = t; }
   float getThreshold() const { return params_.threshold; }
-  /// Detection method (SFCNET_METHOD_CLASSIC).
+  /// Detection method (default SFCNET_METHOD_LEARNED, as every interface).
   void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
   sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
   /// Test-time passes of the learned detector (1 to 16, default 3; 1 is the plain network; N passes, up to N times the time).

@@ -35,7 +35,7 @@ pub struct ConsolidateArgs {
     #[command(flatten)]
     detection: crate::DetectionArgs,
     /// Seed of the subsampling.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = sfcnet::handoff::DEFAULT_SEED)]
     seed: u64,
 }
 

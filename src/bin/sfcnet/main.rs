@@ -19,10 +19,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
-use sfcnet::detect::{ClassicDetector, ClassicParams, Detector, Threshold, detect_cloud};
+use sfcnet::detect::{Detector, DetectorConfig, ModelSource, Thinning, detect_cloud};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
-use sfcnet::learned::LearnedDetector;
-use sfcnet::learned::refine::Refinement;
 
 #[derive(Parser)]
 #[command(
@@ -121,26 +119,31 @@ fn features_of(
     cloud: &sfcnet::PointCloud,
     detector: impl FnOnce() -> Result<Box<dyn Detector>, String>,
 ) -> Result<sfcnet::detect::Features, String> {
-    let norm = sfcnet::Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
-    if let Some(sharp) = cloud.attribute("sharp") {
-        let n = cloud.len();
-        let d: Vec<Vec<f64>> = ["dx", "dy", "dz"]
-            .iter()
-            .map(|c| cloud.attribute(c).map(|x| x.to_f64()).unwrap_or_else(|| vec![0.0; n]))
-            .collect();
-        let sharp: Vec<bool> = (0..n).map(|i| sharp.get(i) != 0.0).collect();
-        let displacement: Vec<[f32; 3]> = (0..n)
-            .map(|i| if sharp[i] { [d[0][i] as f32, d[1][i] as f32, d[2][i] as f32] } else { [0.0; 3] })
-            .collect();
-        let score = cloud.attribute("sharpness").map_or_else(
-            || sharp.iter().map(|&s| s as u8 as f32).collect(),
-            |a| a.to_f64().iter().map(|&x| x as f32).collect(),
-        );
-        let detection = sfcnet::detect::Detection { sharp, score, displacement };
-        let consolidated = sfcnet::consolidate::consolidate(cloud.positions(), &detection);
-        return Ok(sfcnet::detect::Features { detection, consolidated, normalization: norm });
+    if let Some(f) = sfcnet::detect::features_from_attributes(cloud) {
+        return f.map_err(|e| e.to_string());
     }
     detect_cloud(cloud.positions(), detector()?.as_ref()).map_err(|e| e.to_string())
+}
+
+impl ModelArgs {
+    /// The library configuration these options and `method`, `k`, `threshold` name.
+    pub(crate) fn config(&self, method: sfcnet::detect::Method, k: usize, threshold: Option<f32>) -> DetectorConfig {
+        DetectorConfig {
+            method,
+            model: self.model.clone().map_or(ModelSource::Embedded, ModelSource::File),
+            backend: self.backend.clone(),
+            passes: self.passes,
+            thinning: match self.thin {
+                None => Thinning::Model,
+                Some(0) => Thinning::Off,
+                Some(n) => Thinning::To(n),
+            },
+            refine: self.refine,
+            k,
+            threshold,
+            ..DetectorConfig::default()
+        }
+    }
 }
 
 impl Method {
@@ -152,9 +155,13 @@ impl Method {
         model: &ModelArgs,
     ) -> Result<Box<dyn Detector>, String> {
         match self {
-            Method::Classic => {
-                let threshold = threshold.map_or(Threshold::default(), Threshold::Fixed);
-                Ok(Box::new(ClassicDetector::new(ClassicParams { k, threshold })))
+            Method::Classic | Method::Learned => {
+                let m = if matches!(self, Method::Classic) {
+                    sfcnet::detect::Method::Classic
+                } else {
+                    sfcnet::detect::Method::Learned
+                };
+                model.config(m, k, threshold).build().map_err(|e| e.to_string())
             }
             Method::Vcm => {
                 let bin = model.vcm_bin.clone().ok_or("--method vcm needs --vcm-bin (build benches/cgal_vcm)")?;
@@ -163,27 +170,6 @@ impl Method {
                     return Err(format!("--vcm-params takes three numbers R,r,threshold; got {}", p.len()));
                 }
                 Ok(Box::new(vcm::VcmDetector { bin, offset: p[0], convolution: p[1], threshold: p[2] }))
-            }
-            Method::Learned => {
-                let dev = sfcnet::learned::device(&model.backend).map_err(|e| e.to_string())?;
-                let det = match &model.model {
-                    Some(p) => LearnedDetector::from_file(p, dev),
-                    None => LearnedDetector::embedded_on(dev),
-                }
-                .and_then(|d| d.with_passes(model.passes))
-                .and_then(|d| match model.thin {
-                    Some(0) => d.with_thinning(None),
-                    Some(n) => d.with_thinning(Some(n)),
-                    None => Ok(d),
-                })
-                .and_then(|d| d.with_refinement(model.refine.then(Refinement::default)))
-                .map_err(|e| e.to_string())?;
-                match threshold {
-                    Some(t) => {
-                        det.with_threshold(t).map(|d| Box::new(d) as Box<dyn Detector>).map_err(|e| e.to_string())
-                    }
-                    None => Ok(Box::new(det)),
-                }
             }
         }
     }
@@ -373,8 +359,8 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Model { path, threshold, out } => {
             let dev = burn::tensor::Device::flex();
             let det = match path {
-                Some(p) => LearnedDetector::from_file(&p, dev),
-                None => LearnedDetector::embedded_on(dev),
+                Some(p) => sfcnet::learned::LearnedDetector::from_file(&p, dev),
+                None => sfcnet::learned::LearnedDetector::embedded_on(dev),
             }
             .map_err(|e| e.to_string())?;
             if let (Some(t), Some(out)) = (threshold, out) {
