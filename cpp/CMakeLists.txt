@@ -1,7 +1,7 @@
 # sfcnet's native layer: the C library (cargo-built), the PCL filters, their tests, and the
 # installable CMake package (find_package(sfcnet) gives sfcnet::sfcnet and sfcnet::pcl).
 cmake_minimum_required(VERSION 3.19)
-project(sfcnet VERSION 0.1.0 LANGUAGES C CXX)
+project(sfcnet VERSION 0.2.0 LANGUAGES C CXX)
 
 get_filename_component(SFCNET_ROOT "${CMAKE_CURRENT_SOURCE_DIR}/.." ABSOLUTE)
 include("${SFCNET_ROOT}/cmake/SfcnetRustLibrary.cmake")

@@ -2,7 +2,13 @@
 //!
 //! Conventions, after rustls-ffi:
 //! - every exported function returns a [`sfcnet_status`] (or a plain value for trivial
-//!   getters) and runs inside one panic boundary, [`guard`]: no panic or unwinding crosses into C;
+//!   getters) and runs inside one panic boundary, [`shield`] (through [`guard`] for those that
+//!   return a status): no panic or unwinding crosses into C;
+//! - the ABI can grow: `sfcnet_params` starts with its own size, which `sfcnet_params_default`
+//!   fills and every call checks, so a program built against another layout is refused with
+//!   `SFCNET_ERROR_INVALID_ARGUMENT`, never read past; `sfcnet_abi_version()` says which layout
+//!   and which functions this library has (the CMake package's version follows the same rule:
+//!   same minor version, same ABI);
 //! - on failure, a message naming what went wrong is kept per thread and read with
 //!   `sfcnet_last_error()`;
 //! - ownership is explicit: a `sfcnet_result` is created by `sfcnet_detect` and owned by the
@@ -35,7 +41,16 @@ pub enum sfcnet_status {
     SFCNET_ERROR_DETECTION = 4,
     /// A panic was caught at the boundary (a bug; please report it).
     SFCNET_ERROR_PANIC = 5,
+    /// The learned model could not be loaded.
+    SFCNET_ERROR_MODEL = 6,
+    /// The reconstruction hand-off failed.
+    SFCNET_ERROR_HANDOFF = 7,
 }
+
+/// The version of the C ABI: the layout of `sfcnet_params` and the set of functions. A
+/// program checks `sfcnet_abi_version() == SFCNET_ABI_VERSION` to know that the library it
+/// loaded is the one its header describes.
+pub const SFCNET_ABI_VERSION: u32 = 2;
 
 /// Detection methods.
 #[repr(C)]
@@ -53,6 +68,10 @@ pub enum sfcnet_method {
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct sfcnet_params {
+    /// `sizeof(sfcnet_params)`, set by `sfcnet_params_default`; a call with any other value is
+    /// refused, so that a program built against another version of this header is never read
+    /// past its struct.
+    pub struct_size: usize,
     /// Which detector: a `sfcnet_method` value (kept as an integer so that an unknown value
     /// from C is an error, not undefined behaviour); the default is the learned method.
     pub method: u32,
@@ -106,45 +125,57 @@ fn fail<T>(status: sfcnet_status, msg: impl Into<String>) -> Result<T, Failure> 
     Err(Failure(status, msg.into()))
 }
 
-/// The one panic boundary: runs `f`, records its error message, and turns a panic into
-/// `SFCNET_ERROR_PANIC`.
+/// The one panic boundary: runs `f`; a panic records a message and gives `fallback`.
+fn shield<T>(fallback: T, f: impl FnOnce() -> T) -> T {
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|_| {
+        set_error("internal panic caught at the C boundary");
+        fallback
+    })
+}
+
+/// [`shield`] for the functions that return a status: records the error message (empty on
+/// success) and turns a panic into `SFCNET_ERROR_PANIC`.
 fn guard(f: impl FnOnce() -> Result<(), Failure>) -> sfcnet_status {
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(Ok(())) => {
+    shield(sfcnet_status::SFCNET_ERROR_PANIC, || match f() {
+        Ok(()) => {
             set_error("");
             sfcnet_status::SFCNET_OK
         }
-        Ok(Err(Failure(status, msg))) => {
+        Err(Failure(status, msg)) => {
             set_error(&msg);
             status
         }
-        Err(_) => {
-            set_error("internal panic caught at the C boundary");
-            sfcnet_status::SFCNET_ERROR_PANIC
-        }
-    }
+    })
 }
 
-/// The library version as a static NUL-terminated string, e.g. `"0.1.0"`.
+/// The library version as a static NUL-terminated string, e.g. `"0.2.0"`.
 #[unsafe(no_mangle)]
 pub extern "C" fn sfcnet_version() -> *const c_char {
-    concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast()
+    shield(std::ptr::null(), || concat!(env!("CARGO_PKG_VERSION"), "\0").as_ptr().cast())
 }
 
 /// The version as `major * 10000 + minor * 100 + patch`.
 #[unsafe(no_mangle)]
 pub extern "C" fn sfcnet_version_number() -> u32 {
-    let p = |s: &str| s.parse::<u32>().unwrap_or(0);
-    p(env!("CARGO_PKG_VERSION_MAJOR")) * 10000
-        + p(env!("CARGO_PKG_VERSION_MINOR")) * 100
-        + p(env!("CARGO_PKG_VERSION_PATCH"))
+    shield(0, || {
+        let p = |s: &str| s.parse::<u32>().unwrap_or(0);
+        p(env!("CARGO_PKG_VERSION_MAJOR")) * 10000
+            + p(env!("CARGO_PKG_VERSION_MINOR")) * 100
+            + p(env!("CARGO_PKG_VERSION_PATCH"))
+    })
+}
+
+/// The C ABI version this library implements (`SFCNET_ABI_VERSION` of its own header).
+#[unsafe(no_mangle)]
+pub extern "C" fn sfcnet_abi_version() -> u32 {
+    shield(0, || SFCNET_ABI_VERSION)
 }
 
 /// The message of the last failed call on this thread ("" after a success). Valid until the
 /// next sfcnet call on this thread.
 #[unsafe(no_mangle)]
 pub extern "C" fn sfcnet_last_error() -> *const c_char {
-    LAST_ERROR.with(|e| e.borrow().as_ptr())
+    shield(std::ptr::null(), || LAST_ERROR.with(|e| e.borrow().as_ptr()))
 }
 
 /// Fills `params` with the defaults.
@@ -160,6 +191,7 @@ pub unsafe extern "C" fn sfcnet_params_default(params: *mut sfcnet_params) -> sf
         // Every interface's defaults: DetectorConfig's (the learned method, embedded model).
         let d = DetectorConfig::default();
         let p = sfcnet_params {
+            struct_size: std::mem::size_of::<sfcnet_params>(),
             method: match d.method {
                 Method::Classic => sfcnet_method::SFCNET_METHOD_CLASSIC,
                 Method::Learned => sfcnet_method::SFCNET_METHOD_LEARNED,
@@ -231,15 +263,22 @@ unsafe fn read_input(
         return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n × stride_bytes overflows");
     }
     let p = if params.is_null() {
-        let mut d = std::mem::MaybeUninit::uninit();
-        // SAFETY: a valid out-pointer to local storage, initialised by the call.
-        unsafe {
-            sfcnet_params_default(d.as_mut_ptr());
-            d.assume_init()
-        }
+        return fail(SFCNET_ERROR_NULL_POINTER, "params is NULL: fill a sfcnet_params with sfcnet_params_default");
     } else {
-        // SAFETY: checked non-NULL; the caller guarantees validity.
-        unsafe { params.read() }
+        // The size comes first in every layout, so reading it is within any caller's struct.
+        // SAFETY: checked non-NULL; the caller guarantees at least the leading size field.
+        let size = unsafe { params.cast::<usize>().read_unaligned() };
+        let want = std::mem::size_of::<sfcnet_params>();
+        if size != want {
+            return fail(
+                SFCNET_ERROR_INVALID_ARGUMENT,
+                format!(
+                    "params.struct_size is {size}, but this library's sfcnet_params has {want} bytes (ABI version {SFCNET_ABI_VERSION}): fill params with sfcnet_params_default from the header of this version"
+                ),
+            );
+        }
+        // SAFETY: checked non-NULL and of this layout; the caller guarantees validity.
+        unsafe { params.read_unaligned() }
     };
     // SAFETY: the caller guarantees the byte range.
     let all = unsafe { read_points(xyz, n, stride_bytes) };
@@ -294,7 +333,7 @@ impl Input {
         use sfcnet_status::*;
         let detector = self.config()?.build().or_else(|e| match e {
             ConfigError::Invalid { .. } => fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params: {e}")),
-            ConfigError::Model(_) => fail(SFCNET_ERROR_DETECTION, e.to_string()),
+            ConfigError::Model(_) => fail(SFCNET_ERROR_MODEL, e.to_string()),
         })?;
         detect_cloud(&self.points(), detector.as_ref()).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
     }
@@ -315,12 +354,12 @@ unsafe fn clear_out<T>(out: *mut *mut T) -> Result<(), Failure> {
 
 /// Detects sharp features in `n` points and returns a new result in `*out`.
 ///
-/// Arguments: `params` (NULL for the defaults), `xyz` the first point's x, `n` the number of
+/// Arguments: `params` (filled by `sfcnet_params_default`, then changed), `xyz` the first point's x, `n` the number of
 /// points (≥ 1), `stride_bytes` the distance between two points' x (≥ 12 and a multiple of 4),
 /// `out` receives the result (set to NULL on failure).
 ///
 /// # Safety
-/// `xyz` points to `(n - 1) * stride_bytes + 12` readable bytes; `params` is NULL or valid;
+/// `xyz` points to `(n - 1) * stride_bytes + 12` readable bytes; `params` is NULL or a `sfcnet_params` of any version's layout (its leading `struct_size` is read first);
 /// `out` is writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_detect(
@@ -472,7 +511,7 @@ pub unsafe extern "C" fn sfcnet_extract(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_primitives_count(p: *const sfcnet_primitives) -> usize {
     // SAFETY: NULL or live, per the contract.
-    unsafe { p.as_ref() }.map_or(0, |p| p.items.len())
+    shield(0, || unsafe { p.as_ref() }.map_or(0, |p| p.items.len()))
 }
 
 /// Copies primitive `i` into `*out`.
@@ -509,7 +548,7 @@ pub unsafe extern "C" fn sfcnet_primitives_get(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_primitives_assignment(p: *const sfcnet_primitives) -> *const i64 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { p.as_ref() }.map_or(std::ptr::null(), |p| p.assignment.as_ptr())
+    shield(std::ptr::null(), || unsafe { p.as_ref() }.map_or(std::ptr::null(), |p| p.assignment.as_ptr()))
 }
 
 /// Frees primitives; NULL is ignored.
@@ -519,10 +558,8 @@ pub unsafe extern "C" fn sfcnet_primitives_assignment(p: *const sfcnet_primitive
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_primitives_free(p: *mut sfcnet_primitives) {
     if !p.is_null() {
-        let _ = catch_unwind(AssertUnwindSafe(|| {
-            // SAFETY: the caller passes a live pointer from Box::into_raw.
-            drop(unsafe { Box::from_raw(p) })
-        }));
+        // SAFETY: the caller passes a live pointer from Box::into_raw.
+        shield((), || drop(unsafe { Box::from_raw(p) }));
     }
 }
 
@@ -555,7 +592,7 @@ pub unsafe extern "C" fn sfcnet_handoff(
         let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
         let f = input.detect()?;
         let cloud = crate::PointCloud::try_new(input.points())
-            .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))?;
+            .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_HANDOFF, e.to_string()))?;
         let h = crate::handoff::handoff_cloud(
             &cloud,
             &f,
@@ -564,7 +601,7 @@ pub unsafe extern "C" fn sfcnet_handoff(
             crate::handoff::DEFAULT_NORMAL_K,
             crate::handoff::DEFAULT_SEED,
         )
-        .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))?;
+        .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_HANDOFF, e.to_string()))?;
         let sharp = h.attribute("sharp").map(|a| a.to_f64().iter().map(|&v| v as u8).collect()).unwrap_or_default();
         let c = sfcnet_cloud {
             positions: h.positions().to_vec(),
@@ -584,7 +621,7 @@ pub unsafe extern "C" fn sfcnet_handoff(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_cloud_size(c: *const sfcnet_cloud) -> usize {
     // SAFETY: NULL or live, per the contract.
-    unsafe { c.as_ref() }.map_or(0, |c| c.positions.len())
+    shield(0, || unsafe { c.as_ref() }.map_or(0, |c| c.positions.len()))
 }
 
 /// Borrows the positions, 3 floats per point.
@@ -594,7 +631,7 @@ pub unsafe extern "C" fn sfcnet_cloud_size(c: *const sfcnet_cloud) -> usize {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_cloud_positions(c: *const sfcnet_cloud) -> *const f32 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.positions.as_ptr().cast())
+    shield(std::ptr::null(), || unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.positions.as_ptr().cast()))
 }
 
 /// Borrows the unit normals, 3 floats per point.
@@ -604,7 +641,7 @@ pub unsafe extern "C" fn sfcnet_cloud_positions(c: *const sfcnet_cloud) -> *cons
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_cloud_normals(c: *const sfcnet_cloud) -> *const f32 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.normals.as_ptr().cast())
+    shield(std::ptr::null(), || unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.normals.as_ptr().cast()))
 }
 
 /// Borrows the sharp flags (1 sharp, 0 smooth), one per point.
@@ -614,7 +651,7 @@ pub unsafe extern "C" fn sfcnet_cloud_normals(c: *const sfcnet_cloud) -> *const 
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_cloud_sharp(c: *const sfcnet_cloud) -> *const u8 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.sharp.as_ptr())
+    shield(std::ptr::null(), || unsafe { c.as_ref() }.map_or(std::ptr::null(), |c| c.sharp.as_ptr()))
 }
 
 /// Frees a hand-off cloud; NULL is ignored.
@@ -624,10 +661,8 @@ pub unsafe extern "C" fn sfcnet_cloud_sharp(c: *const sfcnet_cloud) -> *const u8
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_cloud_free(c: *mut sfcnet_cloud) {
     if !c.is_null() {
-        let _ = catch_unwind(AssertUnwindSafe(|| {
-            // SAFETY: the caller passes a live pointer from Box::into_raw.
-            drop(unsafe { Box::from_raw(c) })
-        }));
+        // SAFETY: the caller passes a live pointer from Box::into_raw.
+        shield((), || drop(unsafe { Box::from_raw(c) }));
     }
 }
 
@@ -639,10 +674,8 @@ pub unsafe extern "C" fn sfcnet_cloud_free(c: *mut sfcnet_cloud) {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_free(result: *mut sfcnet_result) {
     if !result.is_null() {
-        let _ = catch_unwind(AssertUnwindSafe(|| {
-            // SAFETY: the caller passes a live pointer from Box::into_raw.
-            drop(unsafe { Box::from_raw(result) })
-        }));
+        // SAFETY: the caller passes a live pointer from Box::into_raw.
+        shield((), || drop(unsafe { Box::from_raw(result) }));
     }
 }
 
@@ -653,7 +686,7 @@ pub unsafe extern "C" fn sfcnet_result_free(result: *mut sfcnet_result) {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_size(result: *const sfcnet_result) -> usize {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(0, |r| r.labels.len())
+    shield(0, || unsafe { result.as_ref() }.map_or(0, |r| r.labels.len()))
 }
 
 /// Number of sharp points in a result (0 for NULL).
@@ -663,7 +696,7 @@ pub unsafe extern "C" fn sfcnet_result_size(result: *const sfcnet_result) -> usi
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_sharp_count(result: *const sfcnet_result) -> usize {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(0, |r| r.sharp_count)
+    shield(0, || unsafe { result.as_ref() }.map_or(0, |r| r.sharp_count))
 }
 
 /// Borrows the per-point labels (1 sharp, 0 smooth), `sfcnet_result_size` of them; NULL for a
@@ -674,7 +707,7 @@ pub unsafe extern "C" fn sfcnet_result_sharp_count(result: *const sfcnet_result)
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_labels(result: *const sfcnet_result) -> *const u8 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.labels.as_ptr())
+    shield(std::ptr::null(), || unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.labels.as_ptr()))
 }
 
 /// Borrows the per-point sharpness scores in [0,1].
@@ -684,7 +717,7 @@ pub unsafe extern "C" fn sfcnet_result_labels(result: *const sfcnet_result) -> *
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_scores(result: *const sfcnet_result) -> *const f32 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.scores.as_ptr())
+    shield(std::ptr::null(), || unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.scores.as_ptr()))
 }
 
 /// Borrows the displacements, 3 floats per point (input units; zero where not sharp).
@@ -694,7 +727,9 @@ pub unsafe extern "C" fn sfcnet_result_scores(result: *const sfcnet_result) -> *
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_displacements(result: *const sfcnet_result) -> *const f32 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.displacements.as_ptr().cast())
+    shield(std::ptr::null(), || {
+        unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.displacements.as_ptr().cast())
+    })
 }
 
 /// Borrows the consolidated positions, 3 floats per point (sharp points moved; skipped
@@ -705,5 +740,5 @@ pub unsafe extern "C" fn sfcnet_result_displacements(result: *const sfcnet_resul
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn sfcnet_result_consolidated(result: *const sfcnet_result) -> *const f32 {
     // SAFETY: NULL or live, per the contract.
-    unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.consolidated.as_ptr().cast())
+    shield(std::ptr::null(), || unsafe { result.as_ref() }.map_or(std::ptr::null(), |r| r.consolidated.as_ptr().cast()))
 }

@@ -55,8 +55,9 @@ int main(void) {
   cube(xyz);
   for (size_t i = 0; i < N; i++) pcl[i] = (point4){xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 7.0f};
 
-  CHECK(strcmp(sfcnet_version(), "0.1.0") == 0);
-  CHECK(sfcnet_version_number() == 100);
+  CHECK(strcmp(sfcnet_version(), "0.2.0") == 0);
+  CHECK(sfcnet_version_number() == 200);
+  CHECK(sfcnet_abi_version() == SFCNET_ABI_VERSION);
 
   sfcnet_params params;
   CHECK(sfcnet_params_default(&params) == SFCNET_OK);
@@ -90,7 +91,7 @@ int main(void) {
 
   /* A PCL PointXYZ cloud (stride 16) gives the same labels without a copy on the caller side. */
   sfcnet_result *r16 = NULL;
-  CHECK(sfcnet_detect(NULL, &pcl[0].x, N, sizeof(point4), &r16) == SFCNET_OK);
+  CHECK(sfcnet_detect(&params, &pcl[0].x, N, sizeof(point4), &r16) == SFCNET_OK);
   CHECK(memcmp(sfcnet_result_labels(r16), labels, N) == 0);
   sfcnet_result_free(r16);
 
@@ -117,18 +118,40 @@ int main(void) {
   CHECK(sfcnet_detect(&params, xyz, 2, 12, &rn) == SFCNET_ERROR_DETECTION);
   sfcnet_params bad = params;
   bad.k = 1;
-  CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_DETECTION);
+  CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
   CHECK(strstr(sfcnet_last_error(), "k") != NULL);
   bad = params;
   bad.method = 42;
   CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
   CHECK(sfcnet_params_default(NULL) == SFCNET_ERROR_NULL_POINTER);
+  /* A configuration of another layout is refused before anything past its size is read: a
+     wrong size, NULL, and the 0.1 layout (no size field; its first fields read as a size). */
+  bad = params;
+  bad.struct_size = sizeof(sfcnet_params) - 8;
+  CHECK(sfcnet_detect(&bad, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT && rn == NULL);
+  CHECK(strstr(sfcnet_last_error(), "struct_size") != NULL);
+  CHECK(sfcnet_detect(NULL, xyz, N, 12, &rn) == SFCNET_ERROR_NULL_POINTER && rn == NULL);
+  CHECK(strstr(sfcnet_last_error(), "sfcnet_params_default") != NULL);
+  {
+    struct v01_params {
+      uint32_t method, k;
+      float threshold, adaptive_floor, adaptive_spread;
+      int32_t skip_non_finite;
+      uint32_t passes;
+      int64_t thin;
+      int32_t refine;
+    } *old = malloc(sizeof(struct v01_params)); /* on the heap, so ASan sees any read past it */
+    old->method = 1, old->k = 24, old->threshold = -1, old->adaptive_floor = 0.15f;
+    old->adaptive_spread = 1, old->skip_non_finite = 1, old->passes = 3, old->thin = -1, old->refine = 1;
+    CHECK(sfcnet_detect((const sfcnet_params *)old, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
+    free(old);
+  }
   CHECK(sfcnet_result_size(NULL) == 0 && sfcnet_result_labels(NULL) == NULL);
   sfcnet_result_free(NULL);
 
   /* Extraction: the 12 cube edges as segments (the grid spacing leaves corners out). */
   sfcnet_primitives *prims = NULL;
-  CHECK(sfcnet_extract(NULL, xyz, N, 12, &prims) == SFCNET_OK);
+  CHECK(sfcnet_extract(&params, xyz, N, 12, &prims) == SFCNET_OK);
   size_t segments = 0;
   for (size_t i = 0; i < sfcnet_primitives_count(prims); i++) {
     sfcnet_primitive q;
@@ -151,7 +174,7 @@ int main(void) {
 
   /* Hand-off: subsampled, unit normals pointing out of the cube (the NaN point is dropped). */
   sfcnet_cloud *cloud = NULL;
-  CHECK(sfcnet_handoff(NULL, xyz, N, 12, 2000, &cloud) == SFCNET_OK);
+  CHECK(sfcnet_handoff(&params, xyz, N, 12, 2000, &cloud) == SFCNET_OK);
   CHECK(sfcnet_cloud_size(cloud) == 2000);
   const float *pos = sfcnet_cloud_positions(cloud), *nrm = sfcnet_cloud_normals(cloud);
   size_t outward = 0;

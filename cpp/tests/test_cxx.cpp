@@ -63,7 +63,7 @@ int main() {
     if (!l->labels()[i]) CHECK(dv[0] == 0 && dv[1] == 0 && dv[2] == 0);
   }
   CHECK(l->sharp_count() > 0 && moved > l->sharp_count() / 2);
-  CHECK(std::string(sfcnet::rs::version()) == "0.1.0");
+  CHECK(std::string(sfcnet::rs::version()) == "0.2.0");
   // Errors become exceptions carrying the library's message.
   bool thrown = false;
   try {

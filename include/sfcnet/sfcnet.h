@@ -9,6 +9,13 @@
 #include <stdint.h>
 
 /*
+ The version of the C ABI: the layout of `sfcnet_params` and the set of functions. A
+ program checks `sfcnet_abi_version() == SFCNET_ABI_VERSION` to know that the library it
+ loaded is the one its header describes.
+ */
+#define SFCNET_ABI_VERSION 2
+
+/*
  Status codes of every C function.
  */
 typedef enum sfcnet_status {
@@ -36,6 +43,14 @@ typedef enum sfcnet_status {
    A panic was caught at the boundary (a bug; please report it).
    */
   SFCNET_ERROR_PANIC = 5,
+  /*
+   The learned model could not be loaded.
+   */
+  SFCNET_ERROR_MODEL = 6,
+  /*
+   The reconstruction hand-off failed.
+   */
+  SFCNET_ERROR_HANDOFF = 7,
 } sfcnet_status;
 
 /*
@@ -88,6 +103,12 @@ typedef struct sfcnet_result sfcnet_result;
  Detection parameters; fill with `sfcnet_params_default` first.
  */
 typedef struct sfcnet_params {
+  /*
+   `sizeof(sfcnet_params)`, set by `sfcnet_params_default`; a call with any other value is
+   refused, so that a program built against another version of this header is never read
+   past its struct.
+   */
+  size_t struct_size;
   /*
    Which detector: a `sfcnet_method` value (kept as an integer so that an unknown value
    from C is an error, not undefined behaviour); the default is the learned method.
@@ -193,7 +214,7 @@ extern "C" {
 #endif // __cplusplus
 
 /*
- The library version as a static NUL-terminated string, e.g. `"0.1.0"`.
+ The library version as a static NUL-terminated string, e.g. `"0.2.0"`.
  */
 const char *sfcnet_version(void);
 
@@ -201,6 +222,11 @@ const char *sfcnet_version(void);
  The version as `major * 10000 + minor * 100 + patch`.
  */
 uint32_t sfcnet_version_number(void);
+
+/*
+ The C ABI version this library implements (`SFCNET_ABI_VERSION` of its own header).
+ */
+uint32_t sfcnet_abi_version(void);
 
 /*
  The message of the last failed call on this thread ("" after a success). Valid until the
@@ -219,12 +245,12 @@ enum sfcnet_status sfcnet_params_default(struct sfcnet_params *params);
 /*
  Detects sharp features in `n` points and returns a new result in `*out`.
 
- Arguments: `params` (NULL for the defaults), `xyz` the first point's x, `n` the number of
+ Arguments: `params` (filled by `sfcnet_params_default`, then changed), `xyz` the first point's x, `n` the number of
  points (≥ 1), `stride_bytes` the distance between two points' x (≥ 12 and a multiple of 4),
  `out` receives the result (set to NULL on failure).
 
  # Safety
- `xyz` points to `(n - 1) * stride_bytes + 12` readable bytes; `params` is NULL or valid;
+ `xyz` points to `(n - 1) * stride_bytes + 12` readable bytes; `params` is NULL or a `sfcnet_params` of any version's layout (its leading `struct_size` is read first);
  `out` is writable.
  */
 enum sfcnet_status sfcnet_detect(const struct sfcnet_params *params,
