@@ -232,8 +232,12 @@ impl ParamSpec {
     }
 }
 
-/// One declared operation.
-#[derive(Debug, Clone, PartialEq)]
+/// How an operation runs: its resolved arguments and the current cloud in, the new cloud out.
+pub type RunFn = fn(&Args, &PointCloud) -> Result<PointCloud, String>;
+
+/// One declared operation: its names, parameters, pipeline stage types and the function that
+/// runs it, in one entry, so that the declaration and the implementation cannot disagree.
+#[derive(Debug, Clone)]
 pub struct OpSpec {
     /// Machine name (`sharp_features`).
     pub name: &'static str,
@@ -245,6 +249,108 @@ pub struct OpSpec {
     pub description: &'static str,
     /// Its parameters.
     pub params: Vec<ParamSpec>,
+    /// The pipeline stage types that run it (`filters.sharp_features`, `readers.ply`, ...).
+    pub stages: &'static [&'static str],
+    /// Whether it starts a chain (reads a cloud rather than transforming one).
+    pub reader: bool,
+    /// Runs it.
+    pub run: RunFn,
+}
+
+impl PartialEq for OpSpec {
+    /// Operations are the same when their declarations are (`run` is the name's function).
+    fn eq(&self, o: &OpSpec) -> bool {
+        (self.name, self.human, self.python, self.description, &self.params, self.stages, self.reader)
+            == (o.name, o.human, o.python, o.description, &o.params, o.stages, o.reader)
+    }
+}
+
+/// The resolved arguments of one call, read by type: a name the operation does not declare, or
+/// a value of another type than the accessor's, is an error naming both, never a default.
+pub struct Args<'a> {
+    op: &'static str,
+    values: &'a [(&'static str, Value)],
+}
+
+impl<'a> Args<'a> {
+    /// The arguments `values` of operation `op`.
+    pub fn new(op: &'static str, values: &'a [(&'static str, Value)]) -> Args<'a> {
+        Args { op, values }
+    }
+
+    fn get(&self, name: &str) -> Result<&'a Value, String> {
+        self.values
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, v)| v)
+            .ok_or_else(|| format!("parameter `{name}` is not declared by `{}`", self.op))
+    }
+
+    fn wrong(&self, name: &str, v: &Value, want: &str) -> String {
+        format!("parameter `{name}` of `{}` holds {v:?}, not {want}", self.op)
+    }
+
+    /// An integer parameter.
+    pub fn int(&self, name: &str) -> Result<i64, String> {
+        match self.get(name)? {
+            Value::Int(i) => Ok(*i),
+            v => Err(self.wrong(name, v, "an integer")),
+        }
+    }
+
+    /// A non-negative integer parameter as a count.
+    pub fn count(&self, name: &str) -> Result<usize, String> {
+        let i = self.int(name)?;
+        usize::try_from(i).map_err(|_| format!("parameter `{name}` of `{}` is {i}, not a count", self.op))
+    }
+
+    /// A number parameter.
+    pub fn float(&self, name: &str) -> Result<f64, String> {
+        match self.get(name)? {
+            Value::Float(x) => Ok(*x),
+            v => Err(self.wrong(name, v, "a number")),
+        }
+    }
+
+    /// A flag parameter.
+    pub fn flag(&self, name: &str) -> Result<bool, String> {
+        match self.get(name)? {
+            Value::Bool(b) => Ok(*b),
+            v => Err(self.wrong(name, v, "a flag")),
+        }
+    }
+
+    /// An enum parameter's choice.
+    pub fn choice(&self, name: &str) -> Result<&'a str, String> {
+        match self.get(name)? {
+            Value::Enum(c) => Ok(c),
+            v => Err(self.wrong(name, v, "a choice")),
+        }
+    }
+
+    /// A path parameter.
+    pub fn path(&self, name: &str) -> Result<&'a str, String> {
+        match self.get(name)? {
+            Value::Path(p) => Ok(p),
+            v => Err(self.wrong(name, v, "a path")),
+        }
+    }
+
+    /// A length parameter in input units, for a cloud of bounding-box diagonal `diagonal`.
+    pub fn length(&self, name: &str, diagonal: f64) -> Result<f64, String> {
+        match self.get(name)? {
+            v @ Value::Length { .. } => Ok(v.length(diagonal)),
+            v => Err(self.wrong(name, v, "a length")),
+        }
+    }
+
+    /// A position parameter.
+    pub fn position(&self, name: &str) -> Result<[f64; 3], String> {
+        match self.get(name)? {
+            Value::Position(p) => Ok(*p),
+            v => Err(self.wrong(name, v, "a position")),
+        }
+    }
 }
 
 fn detection_params() -> Vec<ParamSpec> {
@@ -323,6 +429,9 @@ pub fn registry() -> Vec<OpSpec> {
             python: "load_new_point_cloud",
             description: "Reads a cloud (PLY, PCD, XYZ/TXT, OBJ by extension); replaces the current one.",
             params: vec![path_param(false, "The file to read.")],
+            stages: &["readers.ply", "readers.pcd", "readers.xyz", "readers.obj"],
+            reader: true,
+            run: run_read,
         },
         OpSpec {
             name: "write",
@@ -339,6 +448,9 @@ pub fn registry() -> Vec<OpSpec> {
                     help: "Write PLY/PCD as text instead of binary.",
                 },
             ],
+            stages: &["writers.ply", "writers.pcd", "writers.xyz"],
+            reader: false,
+            run: run_write,
         },
         OpSpec {
             name: "normalize",
@@ -346,6 +458,9 @@ pub fn registry() -> Vec<OpSpec> {
             python: "apply_normalize_to_unit_box",
             description: "Centres the bounding box at the origin and scales by half its longest side, so the cloud fits [-1,1]^3.",
             params: vec![],
+            stages: &["filters.normalize"],
+            reader: false,
+            run: run_normalize,
         },
         OpSpec {
             name: "crop",
@@ -368,6 +483,9 @@ pub fn registry() -> Vec<OpSpec> {
                     help: "Highest x, y, z kept.",
                 },
             ],
+            stages: &["filters.crop"],
+            reader: false,
+            run: run_crop,
         },
         OpSpec {
             name: "subsample",
@@ -398,6 +516,9 @@ pub fn registry() -> Vec<OpSpec> {
                 },
                 seed_param("Seed of the first farthest-point sample."),
             ],
+            stages: &["filters.subsample"],
+            reader: false,
+            run: run_subsample,
         },
         OpSpec {
             name: "estimate_normals",
@@ -411,6 +532,9 @@ pub fn registry() -> Vec<OpSpec> {
                 default: Value::Int(NORMAL_K as i64),
                 help: "Neighbourhood size.",
             }],
+            stages: &["filters.estimate_normals"],
+            reader: false,
+            run: run_estimate_normals,
         },
         OpSpec {
             name: "sharp_features",
@@ -418,6 +542,9 @@ pub fn registry() -> Vec<OpSpec> {
             python: "apply_sharp_feature_detection",
             description: "Labels every point sharp or smooth and adds sharp, sharpness, dx dy dz and red green blue, as `sfcnet detect` writes them.",
             params: detection_params(),
+            stages: &["filters.sharp_features"],
+            reader: false,
+            run: run_sharp_features,
         },
         OpSpec {
             name: "consolidate",
@@ -436,6 +563,9 @@ pub fn registry() -> Vec<OpSpec> {
                 });
                 p
             },
+            stages: &["filters.consolidate"],
+            reader: false,
+            run: run_consolidate,
         },
         OpSpec {
             name: "reconstruction_handoff",
@@ -461,6 +591,9 @@ pub fn registry() -> Vec<OpSpec> {
                 });
                 p
             },
+            stages: &["handoff.reconstruction"],
+            reader: false,
+            run: run_reconstruction_handoff,
         },
         OpSpec {
             name: "render",
@@ -498,6 +631,9 @@ pub fn registry() -> Vec<OpSpec> {
                     help: "Extract segments and circles from the sharp points and draw them.",
                 },
             ],
+            stages: &["writers.png"],
+            reader: false,
+            run: run_render,
         },
         OpSpec {
             name: "extract_primitives",
@@ -509,6 +645,9 @@ pub fn registry() -> Vec<OpSpec> {
                 p.push(seed_param("Seed of the RANSAC sampling."));
                 p
             },
+            stages: &["filters.extract_primitives", "filters.primitives"],
+            reader: false,
+            run: run_extract_primitives,
         },
         OpSpec {
             name: "resample_creases",
@@ -527,6 +666,9 @@ pub fn registry() -> Vec<OpSpec> {
                 p.push(seed_param("Seed of the RANSAC sampling."));
                 p
             },
+            stages: &["filters.resample_creases"],
+            reader: false,
+            run: run_resample_creases,
         },
     ]
 }
@@ -545,13 +687,13 @@ fn seed_param(help: &'static str) -> ParamSpec {
 /// primitives in input coordinates, and each input point's primitive index (−1 for none).
 fn primitives_of(
     cloud: &PointCloud,
-    values: &[(&'static str, Value)],
+    a: &Args,
 ) -> Result<(Normalization, Vec<crate::extract::Primitive>, Vec<i32>), String> {
-    let f = features(cloud, values)?;
+    let f = features(cloud, a)?;
     let norm = f.normalization;
     let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
     let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
-    let params = crate::extract::ExtractParams { seed: int(values, "seed") as u64, ..Default::default() };
+    let params = crate::extract::ExtractParams { seed: a.int("seed")? as u64, ..Default::default() };
     let ex = crate::extract::extract(&local, 1.0, &params);
     let mut id = vec![-1i32; cloud.len()];
     for (j, &i) in idx.iter().enumerate() {
@@ -593,53 +735,23 @@ pub fn resolve(op: &OpSpec, given: &[(String, String)]) -> Result<Vec<(&'static 
     Ok(values)
 }
 
-fn get<'a>(values: &'a [(&'static str, Value)], name: &str) -> &'a Value {
-    &values.iter().find(|(n, _)| *n == name).expect("declared parameter").1
-}
-
-fn int(values: &[(&'static str, Value)], name: &str) -> i64 {
-    match get(values, name) {
-        Value::Int(i) => *i,
-        _ => 0,
-    }
-}
-
-fn text(values: &[(&'static str, Value)], name: &str) -> String {
-    get(values, name).to_string()
-}
-
-fn float(values: &[(&'static str, Value)], name: &str) -> f64 {
-    match get(values, name) {
-        Value::Float(x) => *x,
-        _ => 0.0,
-    }
-}
-
 /// The library configuration of the declared detection parameters ([`detection_params`]).
-fn detector_config(values: &[(&'static str, Value)]) -> DetectorConfig {
-    let method = if matches!(get(values, "method"), Value::Enum(m) if m == "classic") {
-        Method::Classic
-    } else {
-        Method::Learned
-    };
-    DetectorConfig {
+fn detector_config(a: &Args) -> Result<DetectorConfig, String> {
+    let method = if a.choice("method")? == "classic" { Method::Classic } else { Method::Learned };
+    Ok(DetectorConfig {
         method,
-        k: usize::try_from(int(values, "k")).unwrap_or(0),
-        passes: usize::try_from(int(values, "passes")).unwrap_or(0),
-        thinning: Thinning::from_signed(int(values, "thin")),
-        refine: matches!(get(values, "refine"), Value::Bool(true)),
+        k: a.count("k")?,
+        passes: a.count("passes")?,
+        thinning: Thinning::from_signed(a.int("thin")?),
+        refine: a.flag("refine")?,
         ..DetectorConfig::default()
     }
-    .with_signed_threshold(float(values, "threshold"))
-}
-
-fn detector(values: &[(&'static str, Value)]) -> Result<Box<dyn crate::detect::Detector>, String> {
-    detector_config(values).build().map_err(|e| e.to_string())
+    .with_signed_threshold(a.float("threshold")?))
 }
 
 /// The features of `cloud`: those it carries (`sharp`, `dx dy dz`), else detected.
-fn features(cloud: &PointCloud, values: &[(&'static str, Value)]) -> Result<crate::detect::Features, String> {
-    crate::detect::features_of(cloud, &detector_config(values)).map_err(|e| e.to_string())
+fn features(cloud: &PointCloud, a: &Args) -> Result<crate::detect::Features, String> {
+    crate::detect::features_of(cloud, &detector_config(a)?).map_err(|e| e.to_string())
 }
 
 /// The bounding-box diagonal of `points` (0 for an empty cloud): the reference of percentage
@@ -678,126 +790,124 @@ fn voxel_centroids(points: &[[f32; 3]], side: f64) -> Vec<[f32; 3]> {
 }
 
 /// Runs `op` with `values` on `cloud`.
+///
+/// # Errors
+/// [`OpError::Failed`] with the operation's reason.
 pub fn run(op: &OpSpec, values: &[(&'static str, Value)], cloud: &PointCloud) -> Result<PointCloud, OpError> {
-    let fail = |reason: String| OpError::Failed { op: op.name.into(), reason };
-    match op.name {
-        "read" => {
-            let path = text(values, "filename");
-            crate::io::read_cloud(std::path::Path::new(&path), None).map_err(|e| fail(e.to_string()))
-        }
-        "write" => {
-            let path = text(values, "filename");
-            let opts =
-                crate::io::WriteOptions { ascii: matches!(get(values, "ascii"), Value::Bool(true)), big_endian: false };
-            crate::io::write_cloud(std::path::Path::new(&path), cloud, None, opts).map_err(|e| fail(e.to_string()))?;
-            Ok(cloud.clone())
-        }
-        "reconstruction_handoff" => {
-            let f = features(cloud, values).map_err(fail)?;
-            let n = int(values, "points") as usize;
-            let out = handoff_cloud(cloud, &f, SharpPoints::Replace, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED)
-                .map_err(|e| fail(e.to_string()))?;
-            let p = crate::handoff::PoissonParams { depth: int(values, "depth") as u32, ..Default::default() };
-            let script = text(values, "script");
-            std::fs::write(&script, crate::handoff::screened_poisson_mlx(&p))
-                .map_err(|e| fail(format!("{script}: {e}")))?;
-            Ok(out)
-        }
-        "crop" => {
-            let (Value::Position(lo), Value::Position(hi)) = (get(values, "min"), get(values, "max")) else {
-                return Err(fail("min and max must be positions".into()));
-            };
-            let keep: Vec<usize> = (0..cloud.len())
-                .filter(|&i| (0..3).all(|a| (lo[a]..=hi[a]).contains(&(cloud.positions()[i][a] as f64))))
-                .collect();
-            if keep.is_empty() {
-                return Err(fail("no point lies inside the box".into()));
-            }
-            cloud.select(&keep).map_err(|e| fail(e.to_string()))
-        }
-        "render" => {
-            let n = cloud.len();
-            let sharp: Vec<bool> = match cloud.attribute("sharp") {
-                Some(a) => (0..n).map(|i| a.get(i) != 0.0).collect(),
-                None => vec![false; n],
-            };
-            let prims = if matches!(get(values, "primitives"), Value::Bool(true)) {
-                let norm = Normalization::fit(cloud.positions()).map_err(|e| fail(e.to_string()))?;
-                crate::extract::primitives_of_sharp(cloud.positions(), &sharp, &norm)
-            } else {
-                Vec::new()
-            };
-            let view = crate::render::View::from_name(&text(values, "view")).unwrap_or(crate::render::View::Iso);
-            let (w, h) = (int(values, "width") as usize, int(values, "height") as usize);
-            let img = crate::render::render(cloud.positions(), &sharp, &prims, view, w, h)
-                .map_err(|e| fail(e.to_string()))?;
-            let path = text(values, "filename");
-            crate::render::write_png(std::path::Path::new(&path), &img, w, h).map_err(|e| fail(e.to_string()))?;
-            Ok(cloud.clone())
-        }
-        "normalize" => {
-            let norm = Normalization::fit(cloud.positions()).map_err(|e| fail(e.to_string()))?;
-            let mut out = cloud.clone();
-            out.set_positions(norm.apply_all(cloud.positions())).map_err(|e| fail(e.to_string()))?;
-            Ok(out)
-        }
-        "subsample" => {
-            let pts = match get(values, "method") {
-                Value::Enum(m) if m == "voxel" => {
-                    voxel_centroids(cloud.positions(), get(values, "voxel").length(diagonal(cloud.positions())))
-                }
-                _ => {
-                    let keep = farthest_point_sampling(
-                        cloud.positions(),
-                        int(values, "points") as usize,
-                        int(values, "seed") as u64,
-                    );
-                    keep.iter().map(|&i| cloud.positions()[i]).collect()
-                }
-            };
-            PointCloud::try_new(pts).map_err(|e| fail(e.to_string()))
-        }
-        "estimate_normals" => {
-            let k = int(values, "k") as usize;
-            let mut n = crate::handoff::estimate_normals(cloud.positions(), k).map_err(|e| fail(e.to_string()))?;
-            crate::handoff::orient_normals(cloud.positions(), &mut n, k).map_err(|e| fail(e.to_string()))?;
-            let mut out = cloud.clone();
-            out.set_normals(Some(n)).map_err(|e| fail(e.to_string()))?;
-            Ok(out)
-        }
-        "sharp_features" => {
-            let f = detect_cloud(cloud.positions(), detector(values).map_err(fail)?.as_ref())
-                .map_err(|e| fail(e.to_string()))?;
-            crate::output::annotate(cloud, &f).map_err(|e| fail(e.to_string()))
-        }
-        "consolidate" => {
-            let f = features(cloud, values).map_err(fail)?;
-            let mode =
-                if matches!(get(values, "join"), Value::Bool(true)) { SharpPoints::Join } else { SharpPoints::Replace };
-            let n = int(values, "points") as usize;
-            handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED)
-                .map_err(|e| fail(e.to_string()))
-        }
-        "extract_primitives" => {
-            let (_, _, id) = primitives_of(cloud, values).map_err(fail)?;
-            let mut out = cloud.clone();
-            let data = id.iter().flat_map(|v| v.to_le_bytes()).collect();
-            let attr = crate::cloud::Attribute::from_le_bytes("primitive", crate::cloud::Scalar::I32, data)
-                .ok_or_else(|| fail("internal size error".into()))?;
-            out.set_attribute(attr).map_err(|e| fail(e.to_string()))?;
-            Ok(out)
-        }
-        "resample_creases" => {
-            let (norm, prims, id) = primitives_of(cloud, values).map_err(fail)?;
-            let _ = norm;
-            let spacing = get(values, "spacing").length(diagonal(cloud.positions()));
-            let mut pts: Vec<[f32; 3]> =
-                (0..cloud.len()).filter(|&i| id[i] < 0).map(|i| cloud.positions()[i]).collect();
-            for p in &prims {
-                pts.extend(p.sample(spacing).into_iter().map(|q| q.map(|c| c as f32)));
-            }
-            PointCloud::try_new(pts).map_err(|e| fail(e.to_string()))
-        }
-        other => Err(fail(format!("`{other}` is declared but has no implementation"))),
+    (op.run)(&Args::new(op.name, values), cloud).map_err(|reason| OpError::Failed { op: op.name.into(), reason })
+}
+
+fn err(e: impl std::fmt::Display) -> String {
+    e.to_string()
+}
+
+fn run_read(a: &Args, _: &PointCloud) -> Result<PointCloud, String> {
+    crate::io::read_cloud(std::path::Path::new(a.path("filename")?), None).map_err(err)
+}
+
+fn run_write(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let opts = crate::io::WriteOptions { ascii: a.flag("ascii")?, big_endian: false };
+    crate::io::write_cloud(std::path::Path::new(a.path("filename")?), cloud, None, opts).map_err(err)?;
+    Ok(cloud.clone())
+}
+
+fn run_reconstruction_handoff(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let f = features(cloud, a)?;
+    let n = a.count("points")?;
+    let out =
+        handoff_cloud(cloud, &f, SharpPoints::Replace, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED).map_err(err)?;
+    let depth = u32::try_from(a.int("depth")?).map_err(err)?;
+    let p = crate::handoff::PoissonParams { depth, ..Default::default() };
+    let script = a.path("script")?;
+    std::fs::write(script, crate::handoff::screened_poisson_mlx(&p)).map_err(|e| format!("{script}: {e}"))?;
+    Ok(out)
+}
+
+fn run_crop(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let (lo, hi) = (a.position("min")?, a.position("max")?);
+    let keep: Vec<usize> = (0..cloud.len())
+        .filter(|&i| (0..3).all(|k| (lo[k]..=hi[k]).contains(&(cloud.positions()[i][k] as f64))))
+        .collect();
+    if keep.is_empty() {
+        return Err("no point lies inside the box".into());
     }
+    cloud.select(&keep).map_err(err)
+}
+
+fn run_render(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let n = cloud.len();
+    let sharp: Vec<bool> = match cloud.attribute("sharp") {
+        Some(s) => (0..n).map(|i| s.get(i) != 0.0).collect(),
+        None => vec![false; n],
+    };
+    let prims = if a.flag("primitives")? {
+        let norm = Normalization::fit(cloud.positions()).map_err(err)?;
+        crate::extract::primitives_of_sharp(cloud.positions(), &sharp, &norm)
+    } else {
+        Vec::new()
+    };
+    let view = crate::render::View::from_name(a.choice("view")?).unwrap_or(crate::render::View::Iso);
+    let (w, h) = (a.count("width")?, a.count("height")?);
+    let img = crate::render::render(cloud.positions(), &sharp, &prims, view, w, h).map_err(err)?;
+    crate::render::write_png(std::path::Path::new(a.path("filename")?), &img, w, h).map_err(err)?;
+    Ok(cloud.clone())
+}
+
+fn run_normalize(_: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let norm = Normalization::fit(cloud.positions()).map_err(err)?;
+    let mut out = cloud.clone();
+    out.set_positions(norm.apply_all(cloud.positions())).map_err(err)?;
+    Ok(out)
+}
+
+fn run_subsample(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let pts = if a.choice("method")? == "voxel" {
+        voxel_centroids(cloud.positions(), a.length("voxel", diagonal(cloud.positions()))?)
+    } else {
+        let keep = farthest_point_sampling(cloud.positions(), a.count("points")?, a.int("seed")? as u64);
+        keep.iter().map(|&i| cloud.positions()[i]).collect()
+    };
+    PointCloud::try_new(pts).map_err(err)
+}
+
+fn run_estimate_normals(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let k = a.count("k")?;
+    let mut n = crate::handoff::estimate_normals(cloud.positions(), k).map_err(err)?;
+    crate::handoff::orient_normals(cloud.positions(), &mut n, k).map_err(err)?;
+    let mut out = cloud.clone();
+    out.set_normals(Some(n)).map_err(err)?;
+    Ok(out)
+}
+
+fn run_sharp_features(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let detector = detector_config(a)?.build().map_err(err)?;
+    let f = detect_cloud(cloud.positions(), detector.as_ref()).map_err(err)?;
+    crate::output::annotate(cloud, &f).map_err(err)
+}
+
+fn run_consolidate(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let f = features(cloud, a)?;
+    let mode = if a.flag("join")? { SharpPoints::Join } else { SharpPoints::Replace };
+    let n = a.count("points")?;
+    handoff_cloud(cloud, &f, mode, (n > 0).then_some(n), NORMAL_K, HANDOFF_SEED).map_err(err)
+}
+
+fn run_extract_primitives(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let (_, _, id) = primitives_of(cloud, a)?;
+    let mut out = cloud.clone();
+    let data = id.iter().flat_map(|v| v.to_le_bytes()).collect();
+    let attr = crate::cloud::Attribute::from_le_bytes("primitive", crate::cloud::Scalar::I32, data)
+        .ok_or("internal size error")?;
+    out.set_attribute(attr).map_err(err)?;
+    Ok(out)
+}
+
+fn run_resample_creases(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let (_, prims, id) = primitives_of(cloud, a)?;
+    let spacing = a.length("spacing", diagonal(cloud.positions()))?;
+    let mut pts: Vec<[f32; 3]> = (0..cloud.len()).filter(|&i| id[i] < 0).map(|i| cloud.positions()[i]).collect();
+    for p in &prims {
+        pts.extend(p.sample(spacing).into_iter().map(|q| q.map(|c| c as f32)));
+    }
+    PointCloud::try_new(pts).map_err(err)
 }

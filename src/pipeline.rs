@@ -241,22 +241,9 @@ pub struct Pipeline {
     pub stages: Vec<Stage>,
 }
 
-/// The stage types and the operation each runs.
+/// The stage types and the operation each runs, as the registry declares them.
 pub fn stage_types() -> Vec<(String, &'static str)> {
-    let mut v: Vec<(String, &'static str)> =
-        ["ply", "pcd", "xyz", "obj"].iter().map(|f| (format!("readers.{f}"), "read")).collect();
-    for op in registry() {
-        if !matches!(op.name, "read" | "write" | "render" | "reconstruction_handoff") {
-            v.push((format!("filters.{}", op.name), op.name));
-        }
-    }
-    v.push(("filters.primitives".into(), "extract_primitives"));
-    v.push(("handoff.reconstruction".into(), "reconstruction_handoff"));
-    for f in ["ply", "pcd", "xyz"] {
-        v.push((format!("writers.{f}"), "write"));
-    }
-    v.push(("writers.png".into(), "render"));
-    v
+    registry().into_iter().flat_map(|op| op.stages.iter().map(move |s| (s.to_string(), op.name))).collect()
 }
 
 fn op_of(kind: &str) -> Option<OpSpec> {
@@ -350,7 +337,7 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
         {
             return Err(at(t.referenced.line(), t.referenced.column(), format!("tag `{}` is used twice", t.value)));
         }
-        let is_reader = op.name == "read";
+        let is_reader = op.reader;
         let input = match (&def.inputs, is_reader) {
             (Some(list), true) if !list.is_empty() => {
                 return Err(at(
@@ -458,7 +445,7 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
             reason: format!("no stage is tagged `{}`; tags: {}", o.0, tags.join(", ")),
         });
     }
-    if !stages.iter().any(|s| s.op.name == "read") {
+    if !stages.iter().any(|s| s.op.reader) {
         return Err(PipelineError::Yaml {
             origin: origin.into(),
             reason: "the pipeline has no reader (readers.ply, …)".into(),
@@ -486,7 +473,7 @@ fn value_of<'a>(s: &'a Stage, name: &str) -> Option<&'a Value> {
 /// # Errors
 /// A bad pattern, or a pattern that matches nothing.
 pub fn jobs(p: &Pipeline) -> Result<Vec<Job>, PipelineError> {
-    let ri = p.stages.iter().position(|s| s.op.name == "read").unwrap_or(0);
+    let ri = p.stages.iter().position(|s| s.op.reader).unwrap_or(0);
     let pattern = value_of(&p.stages[ri], "filename").map(|v| v.to_string()).unwrap_or_default();
     let files: Vec<PathBuf> = if pattern.contains(['*', '?', '[']) {
         let mut f: Vec<PathBuf> = glob::glob(&pattern)
@@ -627,7 +614,7 @@ pub fn json_schema() -> serde_json::Value {
                 "type": {"const": kind},
                 "tag": {"type": "string", "minLength": 1},
                 "inputs": {"oneOf": [
-                    {"type": "array", "items": {"type": "string"}, "maxItems": if op.name == "read" { 0 } else { 1 }},
+                    {"type": "array", "items": {"type": "string"}, "maxItems": if op.reader { 0 } else { 1 }},
                     {"type": "string"}
                 ]},
                 "options": opts

@@ -220,3 +220,19 @@ fn consolidate_reuses_the_features_a_detected_cloud_carries() {
     // The classic detector does not displace: the positions are the input's.
     assert_eq!(a.positions(), classic.positions());
 }
+
+#[test]
+fn arguments_of_the_wrong_type_fail_loudly() {
+    let values = vec![("k", Value::Float(2.0)), ("points", Value::Int(-3))];
+    let a = sfcnet::ops::Args::new("sharp_features", &values);
+    let e = a.int("k").unwrap_err();
+    assert!(e.contains("`k`") && e.contains("not an integer"), "{e}");
+    assert!(a.int("kk").unwrap_err().contains("not declared by `sharp_features`"));
+    assert!(a.count("points").unwrap_err().contains("not a count"));
+    assert_eq!(a.float("k"), Ok(2.0));
+    // Every declared operation runs through its own entry: none is left without one.
+    let cloud = PointCloud::try_new(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]).unwrap();
+    let op = find("normalize").unwrap();
+    let out = run(&op, &resolve(&op, &[]).unwrap(), &cloud).unwrap();
+    assert_eq!(out.positions()[1], [1.0, -1.0, 0.0]);
+}
