@@ -2,7 +2,8 @@
 """Recall of the learned detector per sharp curve, by the curve's dihedral (turn) angle and
 convexity: joins the CSV of `cargo run --release --example recall_by_curve DIR N` with the
 angles measured on each model's mesh (the two triangles at every mesh edge along the curve).
-A second table splits the right-angle creases (70-100 deg) by their separation: the median
+A second table splits every crease by its separation, a third the right-angle creases
+(70-100 deg): the median
 distance from the curve's interior (farther than 0.06 from its ends) to the nearest other
 sharp curve, in the normalised frame (the mesh's half extent is 1), because a crease close to
 another one (a low step, a shallow pocket) shares its neighbourhood with it.
@@ -144,6 +145,22 @@ def main():
         t[0] += 1
         t[1] += n_in
         t[2] += f_in
+    # Every sharp crease by separation: the close-crease bins are steps, grooves, lips and
+    # chamfer bands.
+    close_bins = [(0.0, 0.04), (0.04, 0.1), (0.1, 0.2), (0.2, math.inf)]
+    by_close = collections.defaultdict(lambda: [0, 0, 0])
+    for key, (n_in, f_in, _, _) in hits.items():
+        sep = separations.get(key, float("nan"))
+        b = next((f"{lo}-{hi}" for lo, hi in close_bins if lo <= sep < hi), "short (no interior)")
+        t = by_close[b]
+        t[0] += 1
+        t[1] += n_in
+        t[2] += f_in
+    print()
+    print("| all creases: separation | count | inner points | inner recall % |")
+    print("|---|---:|---:|---:|")
+    for b, (n, n_in, f_in) in sorted(by_close.items()):
+        print(f"| {b} | {n} | {n_in} | {100 * f_in / max(n_in, 1):.1f} |")
     print()
     print("| 70-100° creases | separation | count | inner points | inner recall % |")
     print("|---|---|---:|---:|---:|")

@@ -86,18 +86,46 @@ rm -rf target/sfcnet-install target/consumer-build
 cmake --install target/cpp-build --prefix "$PWD/target/sfcnet-install"
 cmake -S cpp/examples -B target/consumer-build -DCMAKE_PREFIX_PATH="$PWD/target/sfcnet-install" -DCMAKE_BUILD_TYPE=Release
 cmake --build target/consumer-build -j2
-# Every interface's defaults: the learned method with the embedded model.
-target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd | tee target/cli.txt
+# Every interface's defaults: the learned method with the embedded model, which consolidates.
+target/release/sfcnet detect --ascii examples/data/part.ply -o target/part.pcd --consolidated target/cli_moved.xyz \
+  | tee target/cli.txt
 cli=$(awk '{print $2}' target/cli.txt)
 pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd target/part_mesh.ply | awk '/points sharp/ {print $1}')
 grep -aq "element face" target/part_mesh.ply || { echo "the PCL example wrote no mesh"; exit 1; }
 awk 'f {print $1, $2, $3} /^DATA/ {f=1}' target/part.pcd > target/part.xyz
-c=$(target/consumer-build/detect_c target/part.xyz | awk '{print $1}')
+c=$(target/consumer-build/detect_c target/part.xyz target/c_moved.xyz | awk '{print $1}')
 echo "sharp points: CLI $cli, PCL filter $pcl, C example $c"
 if [ "$cli" != "$pcl" ] || [ "$cli" != "$c" ]; then
   echo "the installed package disagrees with the CLI"
   exit 1
 fi
+# The consolidated clouds of the C and PCL programs against the CLI's, to 1e-5.
+python3 - target/cli_moved.xyz target/c_moved.xyz target/part_out.pcd <<'PY'
+import sys
+import numpy as np
+def pcd(path):
+    lines = open(path, "rb").read().split(b"\n")
+    head = {l.split()[0]: l.split()[1:] for l in lines[:12] if l and not l.startswith(b"#")}
+    if head[b"DATA"][0] != b"binary":
+        raise SystemExit(f"{path}: expected a binary PCD")
+    n = int(head[b"POINTS"][0])
+    start = sum(len(l) + 1 for l in lines[: [i for i, l in enumerate(lines) if l.startswith(b"DATA")][0] + 1])
+    fields = [f.decode() for f in head[b"FIELDS"]]
+    size = [int(s) for s in head[b"SIZE"]]
+    stride = sum(size)
+    raw = open(path, "rb").read()[start : start + n * stride]
+    rec = np.frombuffer(raw, dtype=np.uint8).reshape(n, stride)
+    off = {f: sum(size[:i]) for i, f in enumerate(fields)}
+    return np.stack([rec[:, off[a] : off[a] + 4].copy().view("<f4")[:, 0] for a in "xyz"], axis=1)
+cli = np.loadtxt(sys.argv[1], usecols=(0, 1, 2))
+for name, got in (("C example", np.loadtxt(sys.argv[2])), ("PCL filter", pcd(sys.argv[3]))):
+    if got.shape != cli.shape:
+        raise SystemExit(f"{name}: {got.shape} points against the CLI's {cli.shape}")
+    err = np.abs(got - cli).max()
+    print(f"{name}: consolidated positions within {err:.2e} of the CLI's")
+    if err > 1e-5:
+        raise SystemExit(f"{name} disagrees with the CLI by {err}")
+PY
 
 # The native tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Poisson
 # reconstruction is left out here: pcl::Poisson (uninstrumented libpcl_surface) frees memory

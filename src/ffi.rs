@@ -332,7 +332,9 @@ impl Input {
     fn detect(&self) -> Result<Features, Failure> {
         use sfcnet_status::*;
         let detector = self.config()?.build().or_else(|e| match e {
-            ConfigError::Invalid { .. } => fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params: {e}")),
+            ConfigError::Invalid { name, reason } => {
+                fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params.{name}: {reason}"))
+            }
             ConfigError::Model(_) => fail(SFCNET_ERROR_MODEL, e.to_string()),
         })?;
         detect_cloud(&self.points(), detector.as_ref()).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))

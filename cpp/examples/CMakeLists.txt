@@ -3,7 +3,7 @@
 cmake_minimum_required(VERSION 3.19)
 project(sfcnet_examples LANGUAGES C CXX)
 
-find_package(sfcnet 0.1 REQUIRED)
+find_package(sfcnet 0.2 REQUIRED)
 
 add_executable(detect_c detect.c)
 target_link_libraries(detect_c PRIVATE sfcnet::sfcnet)

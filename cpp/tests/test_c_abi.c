@@ -256,7 +256,7 @@ int main(void) {
       }
       lp.passes = 0;
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_ERROR_INVALID_ARGUMENT && l2 == NULL);
-      CHECK(strstr(sfcnet_last_error(), "params.passes = 0") != NULL);
+      CHECK(strstr(sfcnet_last_error(), "params.passes") != NULL);
       lp.passes = 3;
       /* Thinning: the box is smaller than the model's training clouds (15000 points on
          average), so the default (-1) and 0 (every voxel) agree exactly; thinning it to 3000

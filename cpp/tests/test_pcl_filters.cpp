@@ -163,7 +163,11 @@ TEST(SharpFeatureDetection, OrganisedCloudWithNaNs) {
       if (r >= 10 && r < 14 && c >= 5 && c < 9) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
     }
   cloud->is_dense = false;
+  // The classic detector: an open sheet's outer border is no crease to it, while the learned
+  // default (trained on closed parts) also marks the border; the point here is PCL's
+  // conventions for organised clouds and NaN pixels.
   sfcnet::SharpFeatureDetection<pcl::PointXYZRGBNormal> det;
+  det.setMethod(SFCNET_METHOD_CLASSIC);
   det.setInputCloud(cloud);
   pcl::Indices sharp;
   det.filter(sharp);
@@ -172,7 +176,7 @@ TEST(SharpFeatureDetection, OrganisedCloudWithNaNs) {
     EXPECT_TRUE(pcl::isFinite((*cloud)[i]));
     EXPECT_NEAR((*cloud)[i].x, 0.5f, 0.1f) << "sharp points lie along the crease";
   }
-  sfcnet::SharpFeatureConsolidation<pcl::PointXYZRGBNormal> cons;
+  sfcnet::SharpFeatureConsolidation<pcl::PointXYZRGBNormal> cons;  // the learned default
   cons.setInputCloud(cloud);
   pcl::PointCloud<pcl::PointXYZRGBNormal> out;
   cons.filter(out);
@@ -217,7 +221,8 @@ TEST(SharpFeatureDetection, EveryInstantiatedTypeAgrees) {
 
 TEST(CppApi, ExceptionsAndRaii) {
   const float pts[6] = {0, 0, 0, 1, 0, 0};
-  const sfcnet_params p = sfcnet::defaultParams();
+  sfcnet_params p = sfcnet::defaultParams();
+  p.method = SFCNET_METHOD_CLASSIC;  // the learned method answers even two points
   try {
     sfcnet::Result r(p, pts, 2, 12);
     FAIL() << "two points are too few";
@@ -245,8 +250,12 @@ TEST(Primitives, CubeEdgesAreSegments) {
           p.z = q[2];
           cloud.push_back(p);
         }
+  // The classic detector: on this noise-free grid the learned default consolidates each edge's
+  // points into clusters 0.05 apart, farther apart than the extraction's default gap allows.
   std::vector<std::int64_t> assignment;
-  const auto prims = sfcnet::extractPrimitives(cloud, sfcnet::defaultParams(), &assignment);
+  sfcnet_params params = sfcnet::defaultParams();
+  params.method = SFCNET_METHOD_CLASSIC;
+  const auto prims = sfcnet::extractPrimitives(cloud, params, &assignment);
   std::size_t segments = 0;
   for (const auto& p : prims) segments += p.kind == SFCNET_PRIMITIVE_SEGMENT;
   EXPECT_GE(segments, 12u);
@@ -269,4 +278,52 @@ TEST(Reconstruction, PoissonMeshOfTheExample) {
     hi = std::max(hi, v.x);
   }
   EXPECT_NEAR(hi - lo, 80.0f, 8.0f) << "the mesh spans the 80 mm part";
+}
+
+// The detection filter's per-point answers: scores in [0,1], displacements that are exactly
+// what the consolidation filter applies, zero where smooth; the same on an exotic type of PCL's
+// XYZ list (every type of PCL_XYZ_POINT_TYPES is instantiated).
+TEST(SharpFeatureDetection, ScoresAndDisplacementsPerPoint) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  ASSERT_EQ(pcl::io::loadPCDFile(cliDetect("--method classic"), *cloud), 0);  // only the positions are used
+  sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;
+  det.setInputCloud(cloud);
+  pcl::Indices sharp;
+  det.filter(sharp);
+  ASSERT_EQ(det.getLabels().size(), cloud->size());
+  ASSERT_EQ(det.getScores().size(), cloud->size());
+  ASSERT_EQ(det.getDisplacements().size(), 3 * cloud->size());
+  sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> cons;
+  cons.setInputCloud(cloud);
+  pcl::PointCloud<pcl::PointXYZ> moved;
+  cons.filter(moved);
+  ASSERT_EQ(moved.size(), cloud->size());
+  std::size_t nsharp = 0, displaced = 0;
+  for (std::size_t i = 0; i < cloud->size(); ++i) {
+    const float* d = &det.getDisplacements()[3 * i];
+    EXPECT_GE(det.getScores()[i], 0.0f);
+    EXPECT_LE(det.getScores()[i], 1.0f);
+    if (det.getLabels()[i]) {
+      ++nsharp;
+      displaced += d[0] != 0 || d[1] != 0 || d[2] != 0;
+      EXPECT_NEAR(moved[i].x, (*cloud)[i].x + d[0], 1e-5);
+      EXPECT_NEAR(moved[i].y, (*cloud)[i].y + d[1], 1e-5);
+      EXPECT_NEAR(moved[i].z, (*cloud)[i].z + d[2], 1e-5);
+    } else {
+      EXPECT_TRUE(d[0] == 0 && d[1] == 0 && d[2] == 0);
+    }
+  }
+  EXPECT_EQ(nsharp, sharp.size());
+  EXPECT_GT(displaced, nsharp / 2);
+  pcl::PointCloud<pcl::PointWithScale>::Ptr scaled(new pcl::PointCloud<pcl::PointWithScale>);
+  for (const auto& p : *cloud) {
+    pcl::PointWithScale q;
+    q.x = p.x, q.y = p.y, q.z = p.z, q.scale = 1.0f;
+    scaled->push_back(q);
+  }
+  sfcnet::SharpFeatureDetection<pcl::PointWithScale> other;
+  other.setInputCloud(scaled);
+  pcl::Indices sharp2;
+  other.filter(sharp2);
+  EXPECT_EQ(sharp2, sharp);
 }

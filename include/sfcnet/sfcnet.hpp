@@ -59,6 +59,60 @@ class Result {
   std::unique_ptr<sfcnet_result, Free> handle_;
 };
 
+/// Owned extracted primitives (moves, does not copy): `sfcnet_extract`'s result.
+class Primitives {
+ public:
+  /// Detects, consolidates and extracts primitives from `n` points, `stride` bytes apart.
+  Primitives(const sfcnet_params& params, const float* xyz, std::size_t n, std::size_t stride) {
+    sfcnet_primitives* raw = nullptr;
+    const sfcnet_status st = sfcnet_extract(&params, xyz, n, stride, &raw);
+    if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
+    handle_.reset(raw);
+  }
+  std::size_t count() const noexcept { return sfcnet_primitives_count(handle_.get()); }
+  /// Primitive `i`.
+  sfcnet_primitive get(std::size_t i) const {
+    sfcnet_primitive p;
+    const sfcnet_status st = sfcnet_primitives_get(handle_.get(), i, &p);
+    if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
+    return p;
+  }
+  /// Per input point, the index of its primitive or -1.
+  const std::int64_t* assignment() const noexcept { return sfcnet_primitives_assignment(handle_.get()); }
+
+ private:
+  struct Free {
+    void operator()(sfcnet_primitives* p) const noexcept { sfcnet_primitives_free(p); }
+  };
+  std::unique_ptr<sfcnet_primitives, Free> handle_;
+};
+
+/// An owned reconstruction hand-off cloud (moves, does not copy): `sfcnet_handoff`'s result.
+class HandoffCloud {
+ public:
+  /// The hand-off of `n` points, `stride` bytes apart, subsampled to `n_points` (0: all).
+  HandoffCloud(const sfcnet_params& params, const float* xyz, std::size_t n, std::size_t stride,
+               std::size_t n_points) {
+    sfcnet_cloud* raw = nullptr;
+    const sfcnet_status st = sfcnet_handoff(&params, xyz, n, stride, n_points, &raw);
+    if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
+    handle_.reset(raw);
+  }
+  std::size_t size() const noexcept { return sfcnet_cloud_size(handle_.get()); }
+  /// Positions, 3 floats per point.
+  const float* positions() const noexcept { return sfcnet_cloud_positions(handle_.get()); }
+  /// Unit normals, 3 floats per point.
+  const float* normals() const noexcept { return sfcnet_cloud_normals(handle_.get()); }
+  /// 1 for sharp points, 0 otherwise.
+  const std::uint8_t* sharp() const noexcept { return sfcnet_cloud_sharp(handle_.get()); }
+
+ private:
+  struct Free {
+    void operator()(sfcnet_cloud* c) const noexcept { sfcnet_cloud_free(c); }
+  };
+  std::unique_ptr<sfcnet_cloud, Free> handle_;
+};
+
 }  // namespace sfcnet
 
 #endif

@@ -19,17 +19,11 @@ std::vector<sfcnet_primitive> extractPrimitives(const pcl::PointCloud<PointT>& c
                                                 std::vector<std::int64_t>* assignment = nullptr) {
   std::vector<sfcnet_primitive> out;
   if (cloud.empty()) return out;
-  sfcnet_primitives* raw = nullptr;
-  const sfcnet_status st = sfcnet_extract(&params, &cloud[0].x, cloud.size(), sizeof(PointT), &raw);
-  if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
-  const std::size_t n = sfcnet_primitives_count(raw);
-  out.resize(n);
-  for (std::size_t i = 0; i < n; ++i) sfcnet_primitives_get(raw, i, &out[i]);
-  if (assignment) {
-    const std::int64_t* a = sfcnet_primitives_assignment(raw);
-    assignment->assign(a, a + cloud.size());
-  }
-  sfcnet_primitives_free(raw);
+  // Owned by RAII: an exception below (allocation) frees the C result.
+  const Primitives prims(params, &cloud[0].x, cloud.size(), sizeof(PointT));
+  out.reserve(prims.count());
+  for (std::size_t i = 0; i < prims.count(); ++i) out.push_back(prims.get(i));
+  if (assignment) assignment->assign(prims.assignment(), prims.assignment() + cloud.size());
   return out;
 }
 

@@ -22,14 +22,12 @@ pcl::PointCloud<pcl::PointNormal> handoffCloud(const pcl::PointCloud<PointT>& cl
                                                const sfcnet_params& params = defaultParams()) {
   pcl::PointCloud<pcl::PointNormal> out;
   if (cloud.empty()) return out;
-  sfcnet_cloud* raw = nullptr;
-  const sfcnet_status st = sfcnet_handoff(&params, &cloud[0].x, cloud.size(), sizeof(PointT), n_points, &raw);
-  if (st != SFCNET_OK) throw Error(st, sfcnet_last_error());
-  const std::size_t n = sfcnet_cloud_size(raw);
-  const float* p = sfcnet_cloud_positions(raw);
-  const float* q = sfcnet_cloud_normals(raw);
-  out.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
+  // Owned by RAII: an exception below (allocation) frees the C result.
+  const HandoffCloud h(params, &cloud[0].x, cloud.size(), sizeof(PointT), n_points);
+  const float* p = h.positions();
+  const float* q = h.normals();
+  out.resize(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) {
     out[i].x = p[3 * i];
     out[i].y = p[3 * i + 1];
     out[i].z = p[3 * i + 2];
@@ -37,7 +35,6 @@ pcl::PointCloud<pcl::PointNormal> handoffCloud(const pcl::PointCloud<PointT>& cl
     out[i].normal_y = q[3 * i + 1];
     out[i].normal_z = q[3 * i + 2];
   }
-  sfcnet_cloud_free(raw);
   return out;
 }
 

@@ -3,6 +3,9 @@
 
 #include <pcl/filters/filter_indices.h>
 
+#include <cstdint>
+#include <vector>
+
 #include "sfcnet/sfcnet.h"
 
 namespace sfcnet {
@@ -64,6 +67,14 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   const sfcnet_params& getParams() const { return params_; }
   void setParams(const sfcnet_params& p) { params_ = p; }
 
+  /// The last filter() call's answer for every point of the input cloud (points outside the
+  /// filter's indices, and NaN points, are 0): 1 sharp, 0 smooth.
+  const std::vector<std::uint8_t>& getLabels() const { return labels_; }
+  /// Sharpness scores in [0,1], one per input point.
+  const std::vector<float>& getScores() const { return scores_; }
+  /// Displacements onto the crease, 3 floats per input point (input units; zero when smooth).
+  const std::vector<float>& getDisplacements() const { return displacements_; }
+
  protected:
   void applyFilter(pcl::Indices& indices) override;
 
@@ -74,6 +85,9 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
     return p;
   }
   sfcnet_params params_;
+  std::vector<std::uint8_t> labels_;
+  std::vector<float> scores_;
+  std::vector<float> displacements_;
 };
 
 }  // namespace sfcnet

@@ -7,12 +7,13 @@
 
 template <typename PointT>
 void sfcnet::SharpFeatureConsolidation<PointT>::applyFilter(PointCloud& output) {
-  std::vector<std::uint8_t> labels;
-  std::vector<float> moved;
-  if (!detail::runDetection(*input_, *indices_, params_, labels, moved, getClassName())) {
+  detail::Answers a;
+  if (!detail::runDetection(*input_, *indices_, params_, a, getClassName())) {
     output.clear();
     return;
   }
+  const std::vector<std::uint8_t>& labels = a.labels;
+  const std::vector<float>& moved = a.moved;
   const bool whole = indices_->size() == input_->size();
   if (keep_smooth_ && whole) {
     // Same size and order as the input (organisation kept); only sharp points move.
