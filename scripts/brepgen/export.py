@@ -22,7 +22,7 @@ from OCP.BRepTopAdaptor import BRepTopAdaptor_FClass2d
 from OCP.Geom import Geom_TrimmedCurve
 from OCP.GeomAbs import GeomAbs_Circle, GeomAbs_Ellipse, GeomAbs_Line
 from OCP.GeomConvert import GeomConvert
-from OCP.gp import gp_Pnt2d
+from OCP.gp import gp_Pnt2d, gp_Vec2d
 from OCP.TopAbs import TopAbs_EDGE, TopAbs_FACE, TopAbs_IN, TopAbs_REVERSED
 from OCP.TopExp import TopExp
 from OCP.TopLoc import TopLoc_Location
@@ -95,9 +95,7 @@ def _normal(surf, face, uv):
 def _inside_point(face, curve2d, t, surf, classifier):
     """A point of `face` just off the edge at parameter t, or None."""
     uv = curve2d.Value(t)
-    d = gp_Pnt2d()
-    from OCP.gp import gp_Vec2d
-
+    d = gp_Pnt2d()  # the point, an output of D1
     tan = gp_Vec2d()
     curve2d.D1(t, d, tan)
     if tan.Magnitude() < 1e-12:
