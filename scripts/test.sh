@@ -94,13 +94,14 @@ pcl=$(target/consumer-build/pcl_filter target/part.pcd target/part_out.pcd targe
 grep -aq "element face" target/part_mesh.ply || { echo "the PCL example wrote no mesh"; exit 1; }
 awk 'f {print $1, $2, $3} /^DATA/ {f=1}' target/part.pcd > target/part.xyz
 c=$(target/consumer-build/detect_c target/part.xyz target/c_moved.xyz | awk '{print $1}')
-echo "sharp points: CLI $cli, PCL filter $pcl, C example $c"
-if [ "$cli" != "$pcl" ] || [ "$cli" != "$c" ]; then
+cxx=$(target/consumer-build/detect_cxx target/part.xyz target/cxx_moved.xyz | awk '{print $1}')
+echo "sharp points: CLI $cli, PCL filter $pcl, C example $c, C++ example $cxx"
+if [ "$cli" != "$pcl" ] || [ "$cli" != "$c" ] || [ "$cli" != "$cxx" ]; then
   echo "the installed package disagrees with the CLI"
   exit 1
 fi
-# The consolidated clouds of the C and PCL programs against the CLI's, to 1e-5.
-python3 - target/cli_moved.xyz target/c_moved.xyz target/part_out.pcd <<'PY'
+# The consolidated clouds of the C, C++ and PCL programs against the CLI's, to 1e-5.
+python3 - target/cli_moved.xyz target/c_moved.xyz target/cxx_moved.xyz target/part_out.pcd <<'PY'
 import sys
 import numpy as np
 def pcd(path):
@@ -118,7 +119,8 @@ def pcd(path):
     off = {f: sum(size[:i]) for i, f in enumerate(fields)}
     return np.stack([rec[:, off[a] : off[a] + 4].copy().view("<f4")[:, 0] for a in "xyz"], axis=1)
 cli = np.loadtxt(sys.argv[1], usecols=(0, 1, 2))
-for name, got in (("C example", np.loadtxt(sys.argv[2])), ("PCL filter", pcd(sys.argv[3]))):
+for name, got in (("C example", np.loadtxt(sys.argv[2])), ("C++ example", np.loadtxt(sys.argv[3])),
+                  ("PCL filter", pcd(sys.argv[4]))):
     if got.shape != cli.shape:
         raise SystemExit(f"{name}: {got.shape} points against the CLI's {cli.shape}")
     err = np.abs(got - cli).max()

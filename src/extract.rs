@@ -273,6 +273,61 @@ pub fn primitives_of_sharp(points: &[[f32; 3]], sharp: &[bool], norm: &crate::No
         .collect()
 }
 
+/// Fits primitives to the consolidated sharp points of a detection: the one path from a
+/// cloud's features to its primitives, shared by every entry point.
+///
+/// The sharp points are normalised with the cloud's own normalisation (so defaults are
+/// relative to the whole cloud), fitted by [`extract`], and everything is mapped back: the
+/// primitives, `rms`, `threshold` and `gap` are in input units, `inliers` and `assignment`
+/// index the cloud's points. Lengths in `params` are in input units too.
+///
+/// # Example
+/// ```
+/// use sfcnet::detect::{detect_cloud, ClassicDetector};
+/// use sfcnet::extract::{extract_features, ExtractParams, Primitive};
+/// // Two faces of a box meeting along the x axis.
+/// let mut pts = Vec::new();
+/// for i in 0..60 {
+///     for j in 1..20 {
+///         let (x, t) = (i as f32 / 30.0 - 1.0, j as f32 / 20.0);
+///         pts.push([x, t, 0.0]);
+///         pts.push([x, 0.0, t]);
+///     }
+///     pts.push([i as f32 / 30.0 - 1.0, 0.0, 0.0]);
+/// }
+/// let f = detect_cloud(&pts, &ClassicDetector::default()).unwrap();
+/// let ex = extract_features(&f, &ExtractParams::default());
+/// assert!(ex.primitives.iter().any(|e| matches!(e.primitive, Primitive::Segment { .. })));
+/// assert_eq!(ex.assignment.len(), pts.len());
+/// ```
+pub fn extract_features(f: &crate::detect::Features, params: &ExtractParams) -> Extraction {
+    let norm = &f.normalization;
+    let idx: Vec<usize> = (0..f.detection.sharp.len()).filter(|&i| f.detection.sharp[i]).collect();
+    let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
+    let to_local = |x: Option<f32>| x.map(|v| (v as f64 / norm.scale) as f32);
+    let params = ExtractParams {
+        threshold: to_local(params.threshold),
+        gap: to_local(params.gap),
+        sample_radius: to_local(params.sample_radius),
+        ..*params
+    };
+    let ex = extract(&local, 1.0, &params);
+    let mut assignment = vec![None; f.detection.sharp.len()];
+    for (j, &i) in idx.iter().enumerate() {
+        assignment[i] = ex.assignment[j];
+    }
+    let primitives = ex
+        .primitives
+        .into_iter()
+        .map(|e| Extracted {
+            primitive: e.primitive.denormalized(norm),
+            inliers: e.inliers.iter().map(|&j| idx[j]).collect(),
+            rms: e.rms * norm.scale,
+        })
+        .collect();
+    Extraction { primitives, assignment, threshold: ex.threshold * norm.scale, gap: ex.gap * norm.scale }
+}
+
 /// Fits primitives to `points`.
 ///
 /// # Arguments

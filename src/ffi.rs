@@ -462,23 +462,19 @@ pub unsafe extern "C" fn sfcnet_extract(
         // SAFETY: per this function's contract.
         let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
         let f = input.detect()?;
-        let norm = f.normalization;
-        let sharp_idx: Vec<usize> = (0..input.finite.len()).filter(|&j| f.detection.sharp[j]).collect();
-        let local: Vec<[f32; 3]> = sharp_idx.iter().map(|&j| norm.apply(f.consolidated[j])).collect();
-        let ex = crate::extract::extract(&local, 1.0, &crate::extract::ExtractParams::default());
+        let ex = crate::extract::extract_features(&f, &crate::extract::ExtractParams::default());
         let mut assignment = vec![-1i64; n];
-        for (s, &j) in sharp_idx.iter().enumerate() {
-            if let Some(id) = ex.assignment[s] {
-                assignment[input.finite[j]] = id as i64;
+        for (j, id) in ex.assignment.iter().enumerate() {
+            if let Some(id) = id {
+                assignment[input.finite[j]] = *id as i64;
             }
         }
         let items = ex
             .primitives
             .iter()
             .map(|e| {
-                let mut q =
-                    sfcnet_primitive { inliers: e.inliers.len(), rms: e.rms * norm.scale, ..Default::default() };
-                match e.primitive.denormalized(&norm) {
+                let mut q = sfcnet_primitive { inliers: e.inliers.len(), rms: e.rms, ..Default::default() };
+                match e.primitive {
                     crate::extract::Primitive::Segment { start, end } => {
                         q.kind = sfcnet_primitive_kind::SFCNET_PRIMITIVE_SEGMENT as u32;
                         (q.start, q.end) = (start, end);

@@ -690,18 +690,10 @@ fn primitives_of(
     a: &Args,
 ) -> Result<(Normalization, Vec<crate::extract::Primitive>, Vec<i32>), String> {
     let f = features(cloud, a)?;
-    let norm = f.normalization;
-    let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
-    let local: Vec<[f32; 3]> = idx.iter().map(|&i| norm.apply(f.consolidated[i])).collect();
     let params = crate::extract::ExtractParams { seed: a.int("seed")? as u64, ..Default::default() };
-    let ex = crate::extract::extract(&local, 1.0, &params);
-    let mut id = vec![-1i32; cloud.len()];
-    for (j, &i) in idx.iter().enumerate() {
-        if let Some(p) = ex.assignment[j] {
-            id[i] = p as i32;
-        }
-    }
-    Ok((norm, ex.primitives.into_iter().map(|e| e.primitive.denormalized(&norm)).collect(), id))
+    let ex = crate::extract::extract_features(&f, &params);
+    let id = ex.assignment.iter().map(|p| p.map_or(-1, |p| p as i32)).collect();
+    Ok((f.normalization, ex.primitives.into_iter().map(|e| e.primitive).collect(), id))
 }
 
 /// The operation called `name` (machine, human or python name).

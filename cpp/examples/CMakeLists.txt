@@ -8,6 +8,10 @@ find_package(sfcnet 0.2 REQUIRED)
 add_executable(detect_c detect.c)
 target_link_libraries(detect_c PRIVATE sfcnet::sfcnet)
 
+add_executable(detect_cxx detect_cxx.cpp)
+set_target_properties(detect_cxx PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_link_libraries(detect_cxx PRIVATE sfcnet::sfcnet)
+
 if(TARGET sfcnet::pcl)
   add_executable(pcl_filter pcl_filter.cpp)
   set_target_properties(pcl_filter PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)

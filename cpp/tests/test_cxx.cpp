@@ -4,8 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "rust/cxx.h"
-#include "sfcnet/src/cxx_bridge.rs.h"
+#include "sfcnet/sfcnet.hpp"
 
 static int failures = 0;
 #define CHECK(c)                                                    \
@@ -88,6 +87,72 @@ int main() {
     sfcnet::rs::detect(cube, wrong);
   } catch (const rust::Error& e) {
     thrown = std::string(e.what()).find("passes") != std::string::npos;
+  }
+  CHECK(thrown);
+  // Extraction with the classic detector: the 12 edges of the cube are 12 segments along the
+  // axes, each about 2 long (the cube's edges, known by construction).
+  const std::vector<float> cubev(xyz.begin(), xyz.end());
+  rust::Box<sfcnet::rs::Primitives> prims = sfcnet::extract(cubev, classic);
+  std::size_t axis_segments = 0;
+  for (const sfcnet::rs::Primitive& p : prims->primitives()) {
+    if (p.kind != 0) continue;
+    double d[3], len = 0;
+    for (int c = 0; c < 3; ++c) d[c] = p.end[c] - p.start[c], len += d[c] * d[c];
+    len = std::sqrt(len);
+    const double along = std::fmax(std::fabs(d[0]), std::fmax(std::fabs(d[1]), std::fabs(d[2])));
+    if (along > 0.99 * len && len > 1.5 && len < 2.2) ++axis_segments;
+  }
+  CHECK(axis_segments >= 12);
+  CHECK(prims->assignment().size() == cubev.size() / 3);
+  // The hand-off: every point, unit normals pointing out of the cube (the outward direction of
+  // a face point is its axis of largest magnitude).
+  rust::Box<sfcnet::rs::Handoff> h = sfcnet::handoff(cubev, 0, classic);
+  CHECK(h->size() == cubev.size() / 3 && h->normals().size() == cubev.size() && h->sharp().size() == h->size());
+  std::size_t outward = 0;
+  for (std::size_t i = 0; i < h->size(); ++i) {
+    const float* p = &h->positions()[3 * i];
+    const float* q = &h->normals()[3 * i];
+    int a = 0;
+    for (int c = 1; c < 3; ++c)
+      if (std::fabs(p[c]) > std::fabs(p[a])) a = c;
+    CHECK(std::fabs(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] - 1.0f) < 1e-4f);
+    outward += q[a] * p[a] > 0.5f;
+  }
+  CHECK(outward > 9 * h->size() / 10);
+  rust::Box<sfcnet::rs::Handoff> sub = sfcnet::handoff(cubev, 1000, classic);
+  CHECK(sub->size() == 1000);
+  // Non-finite points: skipped by default (smooth, unmoved), or an error naming the point.
+  std::vector<float> holed = cubev;
+  holed[3 * 7] = std::nanf("");
+  CHECK(classic.skip_non_finite);
+  sfcnet::rs::Config strict = classic;
+  strict.skip_non_finite = false;
+  thrown = false;
+  try {
+    sfcnet::detect(holed, strict);
+  } catch (const rust::Error& e) {
+    thrown = std::string(e.what()).find("point 7") != std::string::npos;
+  }
+  CHECK(thrown);
+  rust::Box<sfcnet::rs::Detection> hd = sfcnet::detect(holed, classic);
+  CHECK(hd->size() == cubev.size() / 3 && hd->labels()[7] == 0 && std::isnan(hd->consolidated()[21]));
+  // An unknown method and a missing model file are errors, not silent defaults.
+  sfcnet::rs::Config unknown = def;
+  unknown.method = 7;
+  thrown = false;
+  try {
+    sfcnet::detect(cubev, unknown);
+  } catch (const rust::Error& e) {
+    thrown = std::string(e.what()).find("config.method") != std::string::npos;
+  }
+  CHECK(thrown);
+  sfcnet::rs::Config missing = def;
+  missing.model = "/nonexistent/model.sfm";
+  thrown = false;
+  try {
+    sfcnet::detect(cubev, missing);
+  } catch (const rust::Error& e) {
+    thrown = std::string(e.what()).find("nonexistent") != std::string::npos;
   }
   CHECK(thrown);
   if (failures) return 1;

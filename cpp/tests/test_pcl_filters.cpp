@@ -74,8 +74,8 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int 
   const std::vector<int> expected = sharpColumn(out);
   EXPECT_EQ(expected.size(), cloud->size());
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults, as a PCL user would
-  EXPECT_EQ(det.getMethod(), SFCNET_METHOD_LEARNED);  // the CLI's default too
-  if (!learned) det.setMethod(SFCNET_METHOD_CLASSIC);
+  EXPECT_EQ(det.getMethod(), sfcnet::Method::Learned);  // the CLI's default too
+  if (!learned) det.setMethod(sfcnet::Method::Classic);
   EXPECT_EQ(det.getPasses(), 3);  // the CLI's default too
   det.setPasses(passes);
   EXPECT_EQ(det.getPasses(), passes);
@@ -102,7 +102,7 @@ TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   ASSERT_EQ(pcl::io::loadPCDFile(cliDetect("--method classic"), *cloud), 0);
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> neg(true);
-  neg.setMethod(SFCNET_METHOD_CLASSIC);
+  neg.setMethod(sfcnet::Method::Classic);
   neg.setInputCloud(cloud);
   neg.setNegative(true);
   pcl::Indices smooth;
@@ -128,7 +128,7 @@ TEST(SharpFeatureConsolidation, SamePositionsAsTheCli) {
   ASSERT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
   ASSERT_EQ(pcl::io::loadPCDFile(cons, *expected), 0);
   sfcnet::SharpFeatureConsolidation<pcl::PointXYZ> f;  // defaults, as a PCL user would
-  EXPECT_EQ(f.getMethod(), SFCNET_METHOD_LEARNED);
+  EXPECT_EQ(f.getMethod(), sfcnet::Method::Learned);
   f.setInputCloud(cloud);
   pcl::PointCloud<pcl::PointXYZ> got;
   f.filter(got);
@@ -167,7 +167,7 @@ TEST(SharpFeatureDetection, OrganisedCloudWithNaNs) {
   // default (trained on closed parts) also marks the border; the point here is PCL's
   // conventions for organised clouds and NaN pixels.
   sfcnet::SharpFeatureDetection<pcl::PointXYZRGBNormal> det;
-  det.setMethod(SFCNET_METHOD_CLASSIC);
+  det.setMethod(sfcnet::Method::Classic);
   det.setInputCloud(cloud);
   pcl::Indices sharp;
   det.filter(sharp);
@@ -220,17 +220,24 @@ TEST(SharpFeatureDetection, EveryInstantiatedTypeAgrees) {
 }
 
 TEST(CppApi, ExceptionsAndRaii) {
-  const float pts[6] = {0, 0, 0, 1, 0, 0};
-  sfcnet_params p = sfcnet::defaultParams();
-  p.method = SFCNET_METHOD_CLASSIC;  // the learned method answers even two points
+  const std::vector<float> pts = {0, 0, 0, 1, 0, 0};
+  const sfcnet::rs::Config classic = sfcnet::configFor(sfcnet::Method::Classic);  // the learned method answers even two points
   try {
-    sfcnet::Result r(p, pts, 2, 12);
+    sfcnet::detect(pts, classic);
     FAIL() << "two points are too few";
-  } catch (const sfcnet::Error& e) {
-    EXPECT_EQ(e.status(), SFCNET_ERROR_DETECTION);
+  } catch (const rust::Error& e) {
     EXPECT_NE(std::string(e.what()).find("at least 3"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(sfcnet::Result(p, nullptr, 2, 12), sfcnet::Error);
+  const std::vector<float> ragged = {0, 0, 0, 1};
+  EXPECT_THROW(sfcnet::detect(ragged, classic), rust::Error);
+  sfcnet::rs::Config bad = sfcnet::defaultConfig();
+  bad.passes = 0;
+  try {
+    sfcnet::detect({0, 0, 0, 1, 0, 0, 0, 1, 0}, bad);
+    FAIL() << "0 passes is out of range";
+  } catch (const rust::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("config.passes", 0), 0u) << e.what();
+  }
 }
 
 TEST(Primitives, CubeEdgesAreSegments) {
@@ -253,11 +260,9 @@ TEST(Primitives, CubeEdgesAreSegments) {
   // The classic detector: on this noise-free grid the learned default consolidates each edge's
   // points into clusters 0.05 apart, farther apart than the extraction's default gap allows.
   std::vector<std::int64_t> assignment;
-  sfcnet_params params = sfcnet::defaultParams();
-  params.method = SFCNET_METHOD_CLASSIC;
-  const auto prims = sfcnet::extractPrimitives(cloud, params, &assignment);
+  const auto prims = sfcnet::extractPrimitives(cloud, sfcnet::configFor(sfcnet::Method::Classic), &assignment);
   std::size_t segments = 0;
-  for (const auto& p : prims) segments += p.kind == SFCNET_PRIMITIVE_SEGMENT;
+  for (const auto& p : prims) segments += p.kind == 0;
   EXPECT_GE(segments, 12u);
   EXPECT_EQ(assignment.size(), cloud.size());
 }

@@ -9,6 +9,7 @@
 
 #include <cstddef>
 
+#include "sfcnet/pcl/impl/run_detection.hpp"
 #include "sfcnet/sfcnet.hpp"
 
 namespace sfcnet {
@@ -19,15 +20,17 @@ namespace sfcnet {
 /// viewpoint, which is wrong on closed objects).
 template <typename PointT>
 pcl::PointCloud<pcl::PointNormal> handoffCloud(const pcl::PointCloud<PointT>& cloud, std::size_t n_points = 0,
-                                               const sfcnet_params& params = defaultParams()) {
+                                               const rs::Config& config = defaultConfig()) {
   pcl::PointCloud<pcl::PointNormal> out;
   if (cloud.empty()) return out;
-  // Owned by RAII: an exception below (allocation) frees the C result.
-  const HandoffCloud h(params, &cloud[0].x, cloud.size(), sizeof(PointT), n_points);
-  const float* p = h.positions();
-  const float* q = h.normals();
-  out.resize(h.size());
-  for (std::size_t i = 0; i < h.size(); ++i) {
+  rs::Config c = config;
+  c.skip_non_finite = true;
+  const std::vector<float> xyz = detail::packed(cloud);
+  const rust::Box<rs::Handoff> h = rs::handoff(xyzSlice(xyz), c, n_points);
+  const auto p = h->positions();
+  const auto q = h->normals();
+  out.resize(h->size());
+  for (std::size_t i = 0; i < h->size(); ++i) {
     out[i].x = p[3 * i];
     out[i].y = p[3 * i + 1];
     out[i].z = p[3 * i + 2];
@@ -41,8 +44,8 @@ pcl::PointCloud<pcl::PointNormal> handoffCloud(const pcl::PointCloud<PointT>& cl
 /// Screened Poisson reconstruction (pcl::Poisson, octree `depth`) of the hand-off cloud.
 template <typename PointT>
 pcl::PolygonMesh reconstructPoisson(const pcl::PointCloud<PointT>& cloud, int depth = 8, std::size_t n_points = 0,
-                                    const sfcnet_params& params = defaultParams()) {
-  auto oriented = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>(handoffCloud(cloud, n_points, params));
+                                    const rs::Config& config = defaultConfig()) {
+  auto oriented = pcl::make_shared<pcl::PointCloud<pcl::PointNormal>>(handoffCloud(cloud, n_points, config));
   pcl::Poisson<pcl::PointNormal> poisson;
   poisson.setDepth(depth);
   poisson.setInputCloud(oriented);

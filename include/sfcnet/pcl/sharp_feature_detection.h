@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "sfcnet/sfcnet.h"
+#include "sfcnet/pcl/detector_options.h"
 
 namespace sfcnet {
 
@@ -22,7 +22,7 @@ namespace sfcnet {
 /// det.filter(sharp);
 /// \endcode
 template <typename PointT>
-class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
+class SharpFeatureDetection : public pcl::FilterIndices<PointT>, public DetectorOptions {
  protected:
   using pcl::FilterIndices<PointT>::filter_name_;
   using pcl::FilterIndices<PointT>::getClassName;
@@ -38,34 +38,9 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
 
   /// Defaults: every interface's (the learned method with the embedded model, 3 passes).
   explicit SharpFeatureDetection(bool extract_removed_indices = false)
-      : pcl::FilterIndices<PointT>(extract_removed_indices), params_(defaults()) {
+      : pcl::FilterIndices<PointT>(extract_removed_indices) {
     filter_name_ = "SharpFeatureDetection";
   }
-
-  /// Neighbours per point (≥ 3).
-  void setKSearch(int k) { params_.k = static_cast<std::uint32_t>(k); }
-  int getKSearch() const { return static_cast<int>(params_.k); }
-  /// Fixed sharpness threshold in [0,1]; a negative value selects the adaptive threshold.
-  void setThreshold(float t) { params_.threshold = t; }
-  float getThreshold() const { return params_.threshold; }
-  /// Detection method (default SFCNET_METHOD_LEARNED, as every interface).
-  void setMethod(sfcnet_method m) { params_.method = static_cast<std::uint32_t>(m); }
-  sfcnet_method getMethod() const { return static_cast<sfcnet_method>(params_.method); }
-  /// Test-time passes of the learned detector (1 to 16, default 3; 1 is the plain network; N passes, up to N times the time).
-  void setPasses(int n) { params_.passes = static_cast<std::uint32_t>(n); }
-  int getPasses() const { return static_cast<int>(params_.passes); }
-  /// Learned detector: clouds of more points are subsampled for the network as if only `n` had
-  /// been drawn, its training density (-1, the default: the model's mean training cloud size;
-  /// 0: every occupied voxel). Every point is still labelled.
-  void setThin(long long n) { params_.thin = static_cast<std::int64_t>(n); }
-  long long getThin() const { return static_cast<long long>(params_.thin); }
-  /// Learned detector: re-decide each label as the distance test it is defined by, against the
-  /// crease lines of the consolidated points (default true; false: the network's probability).
-  void setRefine(bool on) { params_.refine = on ? 1 : 0; }
-  bool getRefine() const { return params_.refine != 0; }
-  /// All parameters at once.
-  const sfcnet_params& getParams() const { return params_; }
-  void setParams(const sfcnet_params& p) { params_ = p; }
 
   /// The last filter() call's answer for every point of the input cloud (points outside the
   /// filter's indices, and NaN points, are 0): 1 sharp, 0 smooth.
@@ -79,12 +54,6 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT> {
   void applyFilter(pcl::Indices& indices) override;
 
  private:
-  static sfcnet_params defaults() {
-    sfcnet_params p;
-    sfcnet_params_default(&p);
-    return p;
-  }
-  sfcnet_params params_;
   std::vector<std::uint8_t> labels_;
   std::vector<float> scores_;
   std::vector<float> displacements_;

@@ -5,9 +5,9 @@ use std::path::PathBuf;
 use clap::Args;
 
 use crate::declared;
-use sfcnet::extract::{ExtractParams, extract, to_obj};
+use sfcnet::PointCloud;
+use sfcnet::extract::{ExtractParams, extract_features, to_obj};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
-use sfcnet::{Normalization, PointCloud};
 
 #[derive(Args)]
 pub struct ExtractArgs {
@@ -44,46 +44,29 @@ pub struct ExtractArgs {
     seed: u64,
 }
 
-/// The sharp points (consolidated) of `cloud`, with their indices in it.
-fn sharp_points(cloud: &PointCloud, a: &ExtractArgs) -> Result<(Vec<[f32; 3]>, Vec<usize>), String> {
-    let f = a.detection.features(cloud)?;
-    let idx: Vec<usize> = (0..cloud.len()).filter(|&i| f.detection.sharp[i]).collect();
-    Ok((idx.iter().map(|&i| f.consolidated[i]).collect(), idx))
-}
-
 pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
-    let norm = Normalization::fit(cloud.positions()).map_err(|e| e.to_string())?;
-    let (pts, idx) = sharp_points(&cloud, &a)?;
+    let f = a.detection.features(&cloud)?;
     let resample = a.resample.as_ref().map(|v| v.length(sfcnet::ops::diagonal(cloud.positions())));
-    let local = norm.apply_all(&pts);
-    let to_local = |x: Option<f32>| x.map(|v| (v as f64 / norm.scale) as f32);
     let params = ExtractParams {
-        threshold: to_local(a.inlier_threshold),
-        gap: to_local(a.gap),
+        threshold: a.inlier_threshold,
+        gap: a.gap,
         min_inliers: a.min_inliers,
         seed: a.seed,
         ..Default::default()
     };
     let spin = sfcnet::progress::spinner("extracting", quiet);
-    let ex = extract(&local, 1.0, &params);
+    let ex = extract_features(&f, &params);
     spin.finish_and_clear();
-    let prims: Vec<sfcnet::extract::Primitive> =
-        ex.primitives.iter().map(|p| p.primitive.denormalized(&norm)).collect();
-    let mut assignment: Vec<Option<usize>> = vec![None; cloud.len()];
-    for (j, &i) in idx.iter().enumerate() {
-        assignment[i] = ex.assignment[j];
-    }
+    let prims: Vec<sfcnet::extract::Primitive> = ex.primitives.iter().map(|p| p.primitive.clone()).collect();
+    let assignment = &ex.assignment;
     let items: Vec<serde_json::Value> = ex
         .primitives
         .iter()
-        .zip(&prims)
-        .map(|(e, p)| {
-            let mut v = serde_json::to_value(p).unwrap_or_default();
-            v["inliers"] = serde_json::json!(e.inliers.iter().map(|&j| idx[j]).collect::<Vec<_>>());
-            v["rms"] = serde_json::json!(e.rms * norm.scale);
+        .map(|e| {
+            let mut v = serde_json::to_value(e).unwrap_or_default();
             if let Some(s) = resample {
-                v["samples"] = serde_json::json!(p.sample(s));
+                v["samples"] = serde_json::json!(e.primitive.sample(s));
             }
             v
         })
@@ -92,8 +75,8 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
         "format": "sfcnet-primitives",
         "version": 1,
         "units": "input",
-        "inlier_threshold": ex.threshold * norm.scale,
-        "gap": ex.gap * norm.scale,
+        "inlier_threshold": ex.threshold,
+        "gap": ex.gap,
         "primitives": items,
         "assignment": assignment,
     });
@@ -116,7 +99,7 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
         println!(
             "{}: {} sharp points, {lines} segments, {} circles/arcs, written to {}",
             a.input.display(),
-            pts.len(),
+            f.detection.sharp.iter().filter(|&&s| s).count(),
             prims.len() - lines,
             a.output.display()
         );

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "sfcnet/sfcnet.h"
+#include "sfcnet/sfcnet.hpp"
 
 namespace sfcnet {
 namespace detail {
@@ -22,12 +22,9 @@ struct Answers {
   std::vector<float> moved;          ///< consolidated positions, 3 floats per point
 };
 
-/// Runs the C ABI on the points `indices` of `cloud` (copied into a packed array, NaN points
-/// passed through and skipped by the library). Returns false (after printing PCL's error) on
-/// failure.
+/// Copies the points `indices` of `cloud` into packed `x y z` floats.
 template <typename PointT>
-bool runDetection(const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, const sfcnet_params& params,
-                  Answers& out, const std::string& name) {
+std::vector<float> packed(const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices) {
   std::vector<float> xyz(3 * indices.size());
   for (std::size_t j = 0; j < indices.size(); ++j) {
     const PointT& p = cloud[indices[j]];
@@ -35,33 +32,50 @@ bool runDetection(const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indi
     xyz[3 * j + 1] = p.y;
     xyz[3 * j + 2] = p.z;
   }
+  return xyz;
+}
+
+/// Every point of `cloud` as packed `x y z` floats.
+template <typename PointT>
+std::vector<float> packed(const pcl::PointCloud<PointT>& cloud) {
+  std::vector<float> xyz(3 * cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    xyz[3 * i] = cloud[i].x;
+    xyz[3 * i + 1] = cloud[i].y;
+    xyz[3 * i + 2] = cloud[i].z;
+  }
+  return xyz;
+}
+
+/// Runs the C++ API's detection on the points `indices` of `cloud` (NaN points are skipped by
+/// the library: smooth, not moved). Returns false (after printing PCL's error with the
+/// library's message) on failure, as PCL's filters report errors.
+template <typename PointT>
+bool runDetection(const pcl::PointCloud<PointT>& cloud, const pcl::Indices& indices, const rs::Config& config,
+                  Answers& out, const std::string& name) {
+  std::vector<float> xyz = packed(cloud, indices);
   const std::size_t n = indices.size();
   out.labels.assign(n, 0);
   out.scores.assign(n, 0.0f);
   out.displacements.assign(3 * n, 0.0f);
   out.moved = xyz;
   if (indices.empty()) return true;
-  sfcnet_params p = params;
-  p.skip_non_finite = 1;
-  sfcnet_result* raw = nullptr;
-  const sfcnet_status st = sfcnet_detect(&p, xyz.data(), n, 3 * sizeof(float), &raw);
-  if (st != SFCNET_OK) {
-    PCL_ERROR("[sfcnet::%s] %s\n", name.c_str(), sfcnet_last_error());
+  rs::Config c = config;
+  c.skip_non_finite = true;
+  try {
+    const rust::Box<rs::Detection> r = rs::detect(xyzSlice(xyz), c);
+    const auto l = r->labels();
+    const auto sc = r->scores();
+    const auto d = r->displacements();
+    const auto m = r->consolidated();
+    out.labels.assign(l.begin(), l.end());
+    out.scores.assign(sc.begin(), sc.end());
+    out.displacements.assign(d.begin(), d.end());
+    out.moved.assign(m.begin(), m.end());
+  } catch (const rust::Error& e) {
+    PCL_ERROR("[sfcnet::%s] %s\n", name.c_str(), e.what());
     return false;
   }
-  // Owned by RAII: an allocation failure while copying frees the result.
-  struct Free {
-    void operator()(sfcnet_result* r) const noexcept { sfcnet_result_free(r); }
-  };
-  const std::unique_ptr<sfcnet_result, Free> r(raw);
-  const std::uint8_t* l = sfcnet_result_labels(r.get());
-  const float* sc = sfcnet_result_scores(r.get());
-  const float* d = sfcnet_result_displacements(r.get());
-  const float* c = sfcnet_result_consolidated(r.get());
-  out.labels.assign(l, l + n);
-  out.scores.assign(sc, sc + n);
-  out.displacements.assign(d, d + 3 * n);
-  out.moved.assign(c, c + 3 * n);
   return true;
 }
 

@@ -8,7 +8,7 @@
 template <typename PointT>
 void sfcnet::SharpFeatureConsolidation<PointT>::applyFilter(PointCloud& output) {
   detail::Answers a;
-  if (!detail::runDetection(*input_, *indices_, params_, a, getClassName())) {
+  if (!detail::runDetection(*input_, *indices_, config_, a, getClassName())) {
     output.clear();
     return;
   }

@@ -14,7 +14,7 @@ void sfcnet::SharpFeatureDetection<PointT>::applyFilter(pcl::Indices& indices) {
   scores_.assign(n, 0.0f);
   displacements_.assign(3 * n, 0.0f);
   detail::Answers a;
-  if (!detail::runDetection(*input_, *indices_, params_, a, getClassName())) return;
+  if (!detail::runDetection(*input_, *indices_, config_, a, getClassName())) return;
   for (std::size_t j = 0; j < indices_->size(); ++j) {
     const auto i = static_cast<std::size_t>((*indices_)[j]);
     labels_[i] = a.labels[j];
