@@ -19,6 +19,13 @@ set_target_properties(test_cxx PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED 
 target_link_libraries(test_cxx PRIVATE sfcnet::sfcnet)
 add_test(NAME cxx_api COMMAND test_cxx)
 
+# Concurrency through the C ABI and the C++ API at once.
+find_package(Threads REQUIRED)
+add_executable(test_threads tests/test_threads.cpp)
+set_target_properties(test_threads PROPERTIES CXX_STANDARD 17 CXX_STANDARD_REQUIRED ON)
+target_link_libraries(test_threads PRIVATE sfcnet::sfcnet Threads::Threads)
+add_test(NAME threads COMMAND test_threads)
+
 # PCL's own RANSAC, an independent implementation that tests/pcl_crosscheck.rs compares with.
 option(SFCNET_WITH_PCL "Build the PCL cross-check tools" ON)
 if(SFCNET_WITH_PCL)

@@ -137,9 +137,10 @@ say "native tests under ASan + UBSan"
 san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake -S cpp -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
-cmake --build target/cpp-asan -j2 --target test_c_abi test_cxx test_pcl_filters
+cmake --build target/cpp-asan -j2 --target test_c_abi test_cxx test_threads test_pcl_filters
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_c_abi
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_cxx
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_threads
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_pcl_filters --gtest_filter=-Reconstruction.*
 
 say "all tests passed"

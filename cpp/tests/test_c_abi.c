@@ -304,6 +304,51 @@ int main(void) {
     CHECK(strstr(sfcnet_last_error(), "1 = learned") != NULL);
   }
 
+  /* Misuse of every entry point: each NULL pointer argument, zero points, short strides, and
+   * data that is not 4-byte aligned (the library reads unaligned). */
+  {
+    sfcnet_params cp;
+    CHECK(sfcnet_params_default(&cp) == SFCNET_OK);
+    cp.method = SFCNET_METHOD_CLASSIC;
+    sfcnet_primitives *pr = NULL;
+    sfcnet_cloud *cl = NULL;
+    sfcnet_result *rr = NULL;
+    CHECK(sfcnet_extract(&cp, NULL, N, 12, &pr) == SFCNET_ERROR_NULL_POINTER && pr == NULL);
+    CHECK(sfcnet_extract(NULL, xyz, N, 12, &pr) == SFCNET_ERROR_NULL_POINTER && pr == NULL);
+    CHECK(sfcnet_extract(&cp, xyz, N, 12, NULL) == SFCNET_ERROR_NULL_POINTER);
+    CHECK(sfcnet_extract(&cp, xyz, 0, 12, &pr) == SFCNET_ERROR_INVALID_ARGUMENT && pr == NULL);
+    CHECK(sfcnet_extract(&cp, xyz, N, 4, &pr) == SFCNET_ERROR_INVALID_ARGUMENT && pr == NULL);
+    CHECK(sfcnet_handoff(&cp, NULL, N, 12, 0, &cl) == SFCNET_ERROR_NULL_POINTER && cl == NULL);
+    CHECK(sfcnet_handoff(NULL, xyz, N, 12, 0, &cl) == SFCNET_ERROR_NULL_POINTER && cl == NULL);
+    CHECK(sfcnet_handoff(&cp, xyz, N, 12, 0, NULL) == SFCNET_ERROR_NULL_POINTER);
+    CHECK(sfcnet_handoff(&cp, xyz, N, 0, 0, &cl) == SFCNET_ERROR_INVALID_ARGUMENT && cl == NULL);
+    CHECK(sfcnet_detect(&cp, xyz, N, 0, &rr) == SFCNET_ERROR_INVALID_ARGUMENT && rr == NULL);
+    CHECK(sfcnet_detect(&cp, xyz, N, 11, &rr) == SFCNET_ERROR_INVALID_ARGUMENT && rr == NULL);
+    CHECK(strstr(sfcnet_last_error(), "stride_bytes 11") != NULL);
+    /* The accessors and frees of every handle take NULL. */
+    CHECK(sfcnet_result_scores(NULL) == NULL && sfcnet_result_displacements(NULL) == NULL);
+    CHECK(sfcnet_result_consolidated(NULL) == NULL && sfcnet_result_sharp_count(NULL) == 0);
+    CHECK(sfcnet_primitives_count(NULL) == 0 && sfcnet_primitives_assignment(NULL) == NULL);
+    CHECK(sfcnet_cloud_size(NULL) == 0 && sfcnet_cloud_positions(NULL) == NULL);
+    CHECK(sfcnet_cloud_normals(NULL) == NULL && sfcnet_cloud_sharp(NULL) == NULL);
+    sfcnet_result_free(NULL);
+    sfcnet_primitives_free(NULL);
+    sfcnet_cloud_free(NULL);
+    /* Misaligned: the same cloud one byte into a buffer gives the same labels. */
+    unsigned char *raw = malloc(sizeof xyz + 1);
+    CHECK(raw != NULL);
+    if (raw) {
+      memcpy(raw + 1, xyz, sizeof xyz);
+      sfcnet_result *ra = NULL, *rb = NULL;
+      CHECK(sfcnet_detect(&cp, xyz, N, 12, &ra) == SFCNET_OK);
+      CHECK(sfcnet_detect(&cp, (const float *)(const void *)(raw + 1), N, 12, &rb) == SFCNET_OK);
+      CHECK(ra && rb && memcmp(sfcnet_result_labels(ra), sfcnet_result_labels(rb), N) == 0);
+      sfcnet_result_free(ra);
+      sfcnet_result_free(rb);
+      free(raw);
+    }
+  }
+
   /* A success clears the message. */
   CHECK(sfcnet_params_default(&params) == SFCNET_OK && sfcnet_last_error()[0] == '\0');
 

@@ -205,7 +205,16 @@ pub fn load(obj: &Path, features: &Path) -> Result<GroundTruth, AbcError> {
     let mesh = read_mesh(obj)?;
     let text = std::fs::read_to_string(features)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
-    let file: FeaturesFile = serde_saphyr::from_str(&text)
+    from_parts(mesh, &text, features)
+}
+
+/// The ground truth of `mesh` and the text of its features YAML (`features` names the file in
+/// errors): [`load`] without the file reading.
+///
+/// # Errors
+/// As [`load`].
+pub fn from_parts(mesh: TriMesh, text: &str, features: &Path) -> Result<GroundTruth, AbcError> {
+    let file: FeaturesFile = serde_saphyr::from_str(text)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
     let mut curves = Vec::new();
     let mut unsupported = Vec::new();

@@ -22,7 +22,8 @@ pub mod train;
 
 use std::path::Path;
 
-use burn::tensor::Device;
+/// The tensor device that models run on ([`device`] makes one by name).
+pub use burn::tensor::Device;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
