@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The ablation of the default backbone (issue 4, item 7): three runs with the same, shortened
+# The ablation of the default backbone: three runs with the same, shortened
 # budget — the full method, without the oracle (labels and noise drawn once per model), and
 # without the displacement head (w_d = 0) — then each evaluated on the test split.
 # The budget (MODELS training models, EPOCHS epochs, the first on labels) is smaller than the

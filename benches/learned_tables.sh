@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The README's evaluation tables for the learned detector (issue 4), on the synthetic test split
+# The evaluation tables of the learned detector (docs/results.md), on the synthetic test split
 # (data/test: `sfcnet data synth --count 200 --seed 3 --out data/test`), with the embedded model.
 # Writes markdown to OUT (default target/tables/) and prints it. Needs the CGAL VCM harness:
 #   cmake -S benches/cgal_vcm -B target/cgal_vcm && cmake --build target/cgal_vcm

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Tunes CGAL VCM's (R, r, threshold) once on the validation split (the first 20 models, noise
-# 0.01, d_max 0.03) by F1, as the README's evaluation uses it. Needs the harness:
+# 0.01, d_max 0.03) by F1, as the evaluation in docs/results.md uses it. Needs the harness:
 #   cmake -S benches/cgal_vcm -B target/cgal_vcm && cmake --build target/cgal_vcm
 # Usage: benches/tune_vcm.sh [VAL_DIR] [MODELS]
 set -euo pipefail

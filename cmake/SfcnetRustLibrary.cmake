@@ -10,8 +10,15 @@ find_program(SFCNET_CARGO cargo REQUIRED)
 
 set(SFCNET_STATIC_NAME "${CMAKE_STATIC_LIBRARY_PREFIX}sfcnet${CMAKE_STATIC_LIBRARY_SUFFIX}")
 set(SFCNET_STATIC_LIB "${SFCNET_ROOT}/target/release/${SFCNET_STATIC_NAME}")
+# Extra cargo features of the library (e.g. `ndarray`, burn's second CPU backend); the test
+# script builds everything with the same features, so cargo compiles the crate graph once.
+set(SFCNET_CARGO_FEATURES "" CACHE STRING "cargo features of the Rust library, comma-separated")
+set(SFCNET_FEATURE_ARGS "")
+if(SFCNET_CARGO_FEATURES)
+  set(SFCNET_FEATURE_ARGS --features "${SFCNET_CARGO_FEATURES}")
+endif()
 add_custom_target(sfcnet_cargo_build ALL
-  COMMAND "${SFCNET_CARGO}" build --release --lib --bins --locked
+  COMMAND "${SFCNET_CARGO}" build --release --lib --bins --locked ${SFCNET_FEATURE_ARGS}
   WORKING_DIRECTORY "${SFCNET_ROOT}"
   BYPRODUCTS "${SFCNET_STATIC_LIB}"
   COMMENT "cargo build --release --lib --bins (sfcnet)"

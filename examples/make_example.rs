@@ -2,7 +2,7 @@
 //! block with a cylindrical boss (millimetres), uniform noise ±0.15 mm, seed 2026.
 //!
 //! Run: `cargo run --release --example make_example` (or `… make_example N OUT.ply` for N points
-//! of the same part elsewhere, e.g. the 10M-point memory measurement in the README).
+//! of the same part elsewhere, e.g. the 10M-point memory measurement in docs/results.md).
 
 use std::path::Path;
 

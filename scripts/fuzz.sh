@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Coverage-guided fuzzing of every target in fuzz/ (cargo fuzz on the nightly toolchain, with
-# AddressSanitizer and debug assertions), SECONDS each (default 600), 1 s per input at most and
-# 2 GB of memory at most. New inputs go to data/fuzz/corpus/TARGET (the committed corpus in
+# AddressSanitizer and debug assertions), each for SECONDS (default 600) or 10^6 inputs
+# (SFCNET_FUZZ_RUNS), whichever comes first, 1 s per input at most and 2 GB of memory at most. New inputs go to data/fuzz/corpus/TARGET (the committed corpus in
 # fuzz/corpus/TARGET seeds it); crashes go to fuzz/artifacts/TARGET. Prints a table of
 # executions, time, peak memory and findings (also written to data/fuzz/summary.md).
 #
@@ -43,7 +43,7 @@ for t in "${targets[@]}"; do
   start=$SECONDS
   # -rss_limit_mb/-malloc_limit_mb: an input that makes us allocate over 2 GB is a finding.
   fuzz run -O -a "$t" "../$work" "corpus/$t" -- \
-    -max_total_time="$secs" -timeout=1 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
+    -max_total_time="$secs" -runs="${SFCNET_FUZZ_RUNS:-1000000}" -timeout=1 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
     -print_final_stats=1 > "$log" 2>&1 || true
   took=$((SECONDS - start))
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs every sfcnet test: Rust (format, lints, unit, integration and doc tests) and the native
-# C tests through CMake/ctest. Installs what the tests need when it is missing.
+# C/C++ tests through CMake/ctest, after scripts/setup.sh has installed what they need.
 # Usage: bash scripts/test.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -8,74 +8,37 @@ cd "$(dirname "$0")/.."
 # Each step prints the seconds since the start, so a slow CI run shows where its time went.
 say() { printf '\n== [%4ds] %s\n' "$SECONDS" "$*"; }
 
-need_rust_component() {
-  if ! cargo "$1" --version >/dev/null 2>&1; then
-    say "installing rustup component $2"
-    rustup component add "$2"
-  fi
-}
-
-need_apt() {
-  local missing=()
-  for p in "$@"; do dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p"); done
-  if [ ${#missing[@]} -gt 0 ]; then
-    say "installing Debian packages: ${missing[*]}"
-    export DEBIAN_FRONTEND=noninteractive
-    apt-get update -qq
-    apt-get install -y -qq --no-install-recommends "${missing[@]}"
-  fi
-}
-
-# MeshLab (headless under Xvfb) checks the reconstruction scripts that sfcnet writes; Open3D
-# (PyPI, with the shared libraries its wheel needs) runs the Figure-9 Poisson experiment.
-need_apt meshlab xvfb xauth libusb-1.0-0 libgomp1
-if ! python3 -c "import open3d" >/dev/null 2>&1; then
-  say "installing open3d-cpu from PyPI"
-  python3 -m pip install -q open3d-cpu==0.20.0
-fi
-# PyYAML and jsonschema check the published pipeline schema against the YAML examples.
-if ! python3 -c "import yaml, jsonschema" >/dev/null 2>&1; then
-  say "installing PyYAML and jsonschema from PyPI"
-  python3 -m pip install -q PyYAML==6.0.2 jsonschema==4.23.0
-fi
-
-# The B-rep training-data generator (OpenCascade through cadquery-ocp) for its seeded CI run.
-if ! python3 -c "import OCP, numpy" >/dev/null 2>&1; then
-  say "installing the B-rep generator's packages (scripts/brepgen/requirements.txt)"
-  python3 -m pip install -q -r scripts/brepgen/requirements.txt
-fi
-
-need_rust_component fmt rustfmt
-need_rust_component clippy clippy
+# Everything the tests need, installed when missing (Debian packages, PyPI wheels, rustup
+# components); a no-op on a machine that has it all.
+bash scripts/setup.sh
 
 say "cargo fmt --check"
 cargo fmt --all -- --check
 
+# Every build here has the same cargo features, so that the crate graph compiles once in
+# release (burn's features change with `ndarray`, and each other set rebuilt all of burn).
+features=ndarray
+
 say "cargo clippy"
-cargo clippy --locked --all-targets -- -D warnings
+cargo clippy --locked --all-targets --features "$features" -- -D warnings
 
 # The native layer first: its PCL tool is needed by a Rust cross-check test.
-need_apt cmake gcc g++ make libpcl-dev libgtest-dev
 say "native build (CMake)"
-cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release
+cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release -DSFCNET_CARGO_FEATURES="$features"
 cmake --build target/cpp-build -j2
 export SFCNET_PCL_RANSAC="$PWD/target/cpp-build/ransac_pcl"
 
 # The outside peer of the evaluation (CGAL's VCM), a separate program kept with the benchmarks.
-need_apt libcgal-dev
 say "CGAL VCM harness (benches/cgal_vcm)"
 cmake -S benches/cgal_vcm -B target/cgal_vcm -DCMAKE_BUILD_TYPE=Release
 cmake --build target/cgal_vcm -j2
 export SFCNET_VCM_BIN="$PWD/target/cgal_vcm/sfcnet_vcm"
 
-# --release: the artifacts of the CMake build of the static library are reused.
+# --release: the artifacts of the CMake build of the static library are reused. The model
+# tests run on both CPU backends (flex, the default, and ndarray) in the same binaries.
 say "cargo test"
-cargo test --locked --release --all-targets
-cargo test --locked --release --doc
-
-# The model tests again on burn's ndarray backend (the default is flex).
-say "model tests on the ndarray backend"
-cargo test --locked --release --features ndarray --test learned
+cargo test --locked --release --all-targets --features "$features"
+cargo test --locked --release --doc --features "$features"
 
 say "C/C++ tests (ctest)"
 ctest --test-dir target/cpp-build --output-on-failure
@@ -136,7 +99,7 @@ PY
 say "native tests under ASan + UBSan"
 san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
 cmake -S cpp -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined"
+  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DSFCNET_CARGO_FEATURES="$features"
 cmake --build target/cpp-asan -j2 --target test_c_abi test_cxx test_threads test_pcl_filters
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_c_abi
 ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_cxx

@@ -671,7 +671,7 @@ fn box_edge_distance(p: &[f32; 3], half: &[f32; 3]) -> f32 {
 
 #[test]
 fn training_defaults_are_the_shipped_models_architecture() {
-    // A user's `sfcnet train` must build the network the shipped model is, so the README's
+    // A user's `sfcnet train` must build the network the shipped model is, so docs/results.md's
     // recipe and its timings describe what the defaults give.
     let det = LearnedDetector::embedded().unwrap();
     assert_eq!(det.meta().config, ModelConfig::new(Backbone::Dgcnn));
@@ -774,7 +774,7 @@ fn dense_clouds_are_subsampled_at_the_training_density() {
 #[test]
 fn same_part_at_two_densities_gets_the_same_creases() {
     // Three synthetic test-split parts sampled at 10k and at 200k points (noise 0.01): the mean
-    // F1 against the oracle's labels stays within 0.03 between the densities (the README
+    // F1 against the oracle's labels stays within 0.03 between the densities (docs/results.md
     // measures 10k against 1M on 20 parts, per part and in the mean).
     let det = LearnedDetector::embedded().unwrap();
     let dir = tempfile::tempdir().unwrap();
@@ -800,7 +800,7 @@ fn same_part_at_two_densities_gets_the_same_creases() {
 fn refinement_labels_the_band_better_than_the_probability_alone() {
     // The refinement re-decides labels by distance to the consolidated creases; on synthetic
     // test-split parts its labels must agree better with the oracle's (mean F1 over four
-    // parts; the README measures 200), and its consolidated points must not lie farther from
+    // parts; docs/results.md measures 200), and its consolidated points must not lie farther from
     // the true curves (PtF).
     let on = LearnedDetector::embedded().unwrap();
     assert_eq!(on.refinement(), Some(sfcnet::learned::refine::Refinement::default()));

@@ -1,4 +1,4 @@
-# The CGAL VCM harness used by `sfcnet eval --method vcm` (see README, "Evaluation").
+# The CGAL VCM harness used by `sfcnet eval --method vcm` (docs/results.md).
 cmake_minimum_required(VERSION 3.16)
 project(sfcnet_vcm CXX)
 set(CMAKE_CXX_STANDARD 17)

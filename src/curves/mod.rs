@@ -1,6 +1,6 @@
 //! Parametric sharp curves and their exact closest points: the ground truth of the
 //! point-to-feature oracle. Line segments and circles/circular arcs are projected in closed form;
-//! ellipses by a dense seed followed by Newton refinement. B-splines follow (issue 3).
+//! ellipses by a dense seed followed by Newton refinement; B-splines likewise (`bspline`).
 //!
 //! Every curve is parametrised on `t ∈ [0, 1]` and computed in f64.
 
@@ -118,6 +118,6 @@ pub(crate) fn newton_refine(
     if dist(u) <= dist(u0) { u } else { u0 }
 }
 
-/// Newton stops when a step moves the point by less than this (the issue asks 1e-7 in the
-/// unit-scale normalised frame; we go further because it is cheap).
+/// Newton stops when a step moves the point by less than this: far below the 1e-7 that the
+/// unit-scale normalised frame needs, because going further is cheap.
 const NEWTON_TOL: f64 = 1e-10;

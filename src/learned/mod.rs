@@ -186,13 +186,12 @@ pub const MAX_PASSES: usize = 16;
 /// interface's default (CLI, operations, C ABI, PCL filters).
 ///
 /// Three: each pass after the first (a turned view on a shifted voxel grid) raises test F1, by
-/// about one point for the second and 0.4 for the third (README, Table 2), which takes the
-/// shipped model over the F1 target of 0.90 at the default call (90.20 on the test
-/// split, 90.21 on validation). The passes of a cloud of moderate size run side by side
+/// about one point for the second and 0.4 for the third (docs/results.md, Table 2), which
+/// takes the shipped model over F1 0.90 at the default call (90.20 on the test split, 90.21
+/// on validation). The passes of a cloud of moderate size run side by side
 /// ([`input::PARALLEL_PASSES_MAX_POINTS`]). It was two until the host inference pass ([`host`])
-/// and the Morton-ordered subsample made a pass cheaper (session 16): three now take about 1.2×
-/// what two took before, and four 0.78× what four did (README benchmark, the builds in one
-/// window). `with_passes(1)` is the plain network.
+/// and the Morton-ordered subsample made a pass cheaper: three now take about 1.2× what two
+/// took before, and four 0.78× what four did (docs/results.md, benchmark). `with_passes(1)` is the plain network.
 pub const DEFAULT_PASSES: usize = 3;
 
 /// Default number of subsample points per tile (before the halo).
@@ -351,7 +350,7 @@ impl LearnedDetector {
     /// which no training cloud of 10k–20k points does; its graph neighbourhoods are then
     /// smaller, and some parts were answered differently (on 20 test parts at 10k and 1M
     /// points, 16 were within 0.03 in F1 without thinning, 19 with it, at the same mean; see
-    /// the README's density section). [`crate::learned::graph::voxel_subsample_thinned`] says
+    /// docs/learned-detector.md, density). [`crate::learned::graph::voxel_subsample_thinned`] says
     /// why the thinned subsample is distributed as a sparser cloud's.
     ///
     /// # Errors

@@ -135,8 +135,8 @@ fn gather_max_host(b: Tensor<2>, idx: &[i64], k: usize) -> Tensor<2> {
         |t: Tensor<2>| -> Vec<f32> { t.into_data().convert::<f32>().try_to_vec::<f32>().expect("converted to f32") };
     // `is_tracked`, not `is_require_grad`: the latter holds only for leaves that keep their
     // gradient, so every intermediate `B` of the network took the host path and no gradient
-    // reached any layer before a graph max (found in session 7; tests/learned.rs,
-    // `a_training_step_moves_every_layer`).
+    // reached any layer before a graph max (tests/learned.rs,
+    // `a_training_step_moves_every_layer`, guards it).
     if b.is_tracked() {
         let arg = argmax_rows(&to_host(b.clone().detach()), idx, c, k);
         b.gather(0, Tensor::<2, Int>::from_data(TensorData::new(arg, [rows, c]), &device))

@@ -7,7 +7,7 @@
 //! the confident neighbours, taken together, locate the crease itself. The refinement therefore
 //! keeps the logit as a gate and re-decides the label as the distance test the label is defined
 //! by: a point is sharp when its distance to the crease lines of the nearest consolidated
-//! points is at most `d_max`. Measured in the README ("Band refinement"); every setting's
+//! points is at most `d_max`. Measured in docs/results.md ("Band refinement"); every setting's
 //! ablation is in `docs/learned-design.md`.
 //!
 //! The crease line of a consolidated point (a *target*) is the principal axis of the targets

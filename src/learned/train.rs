@@ -32,7 +32,7 @@ use crate::oracle::{CurveIndex, INDEX_SPACING, Labels, add_noise, label};
 use crate::sampling::sample_mesh;
 
 /// Epochs by default: the shipped model's recipe, about 85 minutes over the 2000 training
-/// models on 2 cores (the budget for a good model is about two hours).
+/// models on 2 cores (a good model should take no more than about two hours).
 pub const DEFAULT_EPOCHS: usize = 5;
 
 /// Everything a training run depends on (stored in the checkpoint and the model file).

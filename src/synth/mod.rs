@@ -45,7 +45,7 @@ pub struct SynthParams {
     /// Draw creases close together: every part has steps, which are low (0.04–0.15 instead of
     /// 0.1–0.6) and wide (bosses reach to 0.015 of the wall below, leaving narrow ledges),
     /// pockets are more frequent and shallow. Why: a concave crease beside a convex one (a low
-    /// step, a shallow pocket) is where the learned detector misses most (README, "Why concave
+    /// step, a shallow pocket) is where the learned detector misses most (docs/learned-detector.md, "Why concave
     /// creases are missed"), and the default parts have few of them. Off by default; with it
     /// off, every model is what it was before the option existed.
     pub crowded: bool,

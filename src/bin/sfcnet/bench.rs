@@ -131,7 +131,7 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
             });
         }
     }
-    // The accuracy setting (README, Table 2): four test-time passes at 10k points.
+    // The accuracy setting (docs/results.md, Table 2): four test-time passes at 10k points.
     let four = learned_detector()?.with_passes(4).map_err(|e| e.to_string())?;
     let (t, m) = time(repeat, || {
         sfcnet::detect::detect_cloud(&clouds[0], &four).expect("bench learned, 4 passes");
@@ -308,7 +308,7 @@ fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, Stri
     Ok(rows)
 }
 
-/// The oracle on 10k points and 100 curves of all four types (the sizing).
+/// The oracle on 10k points and 100 curves of all four types (the sizing of a typical ABC part).
 fn oracle_row(repeat: usize) -> Row {
     use rand::{RngExt, SeedableRng};
     use sfcnet::abc::SharpCurve;
