@@ -389,6 +389,35 @@ fn model_file_on(dev: Device) {
     lying.push(0);
     let e = err(&lying);
     assert!(e.contains("unexpected bytes"), "{e}");
+    // Found by fuzzing (fuzz/corpus/model/float-parameter-stored-as-u32.sfm): a float parameter stored with an
+    // integer dtype made burn panic while loading; now it is refused with a message.
+    let e = err(&with_first_tensor(&bytes, |_, shape| (burn_pack::DType::U32, shape)));
+    assert!(e.contains("parameters") && e.contains("U32"), "{e}");
+}
+
+/// The model file `bytes` with its first parameter tensor's dtype and shape replaced by
+/// `change`, its bytes kept, and a right checksum: damage past every integrity check (burn's
+/// container itself refuses a shape that does not match the bytes).
+fn with_first_tensor(
+    bytes: &[u8],
+    change: impl Fn(burn_pack::DType, Vec<usize>) -> (burn_pack::DType, Vec<usize>),
+) -> Vec<u8> {
+    let hlen = u64::from_le_bytes(bytes[12..20].try_into().unwrap()) as usize;
+    let at = 20 + hlen;
+    let plen = u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()) as usize;
+    let payload = burn::tensor::Bytes::from_bytes_vec(bytes[at + 8..at + 8 + plen].to_vec());
+    let mut tensors = burn_pack::Reader::from_bytes(payload).unwrap().into_tensors().unwrap();
+    let first = tensors.remove(0);
+    let (name, dtype, shape, id, data) = first.into_parts().unwrap();
+    let (dtype, shape) = change(dtype, shape.as_slice().to_vec());
+    tensors.insert(0, burn_pack::Tensor::new(name, dtype, shape, id, data));
+    let payload = burn_pack::Writer::new(tensors).into_bytes().unwrap();
+    let mut out = bytes[..at].to_vec();
+    out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    out.extend_from_slice(&payload);
+    let crc = crc32fast::hash(&out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    out
 }
 
 #[test]

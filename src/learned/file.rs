@@ -141,12 +141,26 @@ pub fn from_bytes(bytes: &[u8], origin: &str, device: &Device) -> Result<(SfcNet
     if !(meta.threshold > 0.0 && meta.threshold < 1.0) {
         return Err(bad(format!("threshold {} is not a probability in (0, 1)", meta.threshold)));
     }
+    check_parameters(payload).map_err(|m| bad(format!("parameters: {m}")))?;
     let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(payload.to_vec()))
         .map_err(|e| bad(format!("parameters: {e:?}")))?;
     let net = SfcNet::new(meta.config.backbone == super::Backbone::PcpNet, &meta.config.widths, 0, device)
         .try_load_record(record)
         .map_err(|e| bad(format!("parameters do not fit the configured network: {e:?}")))?;
     Ok((net, meta))
+}
+
+/// Checks every stored parameter's dtype before burn loads it: burn panics on a float parameter
+/// stored as another dtype, and a model file is input from outside (the container's reader
+/// checks each tensor's bytes against its shape itself).
+fn check_parameters(payload: &[u8]) -> Result<(), String> {
+    let reader = burn_pack::Reader::from_bytes(Bytes::from_bytes_vec(payload.to_vec())).map_err(|e| e.to_string())?;
+    for t in reader.into_tensors().map_err(|e| e.to_string())? {
+        if t.dtype != burn_pack::DType::F32 {
+            return Err(format!("tensor `{}` is stored as {:?}; a model's parameters are F32", t.name, t.dtype));
+        }
+    }
+    Ok(())
 }
 
 /// Writes a model file.
