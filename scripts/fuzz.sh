@@ -45,7 +45,9 @@ for t in "${targets[@]}"; do
   fuzz run -O -a "$t" "../$work" "corpus/$t" -- \
     -max_total_time="$secs" -runs="${SFCNET_FUZZ_RUNS:-1000000}" -timeout=1 -rss_limit_mb=2048 -malloc_limit_mb=2048 \
     -print_final_stats=1 > "$log" 2>&1 || true
-  took=$((SECONDS - start))
+  # libFuzzer's own time (cargo fuzz may rebuild first); the wall time when it did not finish.
+  took=$(sed -n 's/^Done [0-9]* runs in \([0-9]*\) second.*/\1/p' "$log" | tail -1)
+  took=${took:-$((SECONDS - start))}
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)
   rss=$(sed -n 's/^stat::peak_rss_mb: *//p' "$log" | tail -1)
   files=$(find "$work" "fuzz/corpus/$t" -type f | wc -l)
