@@ -229,19 +229,27 @@ fn points_of(xyz: &[f32], c: &Config) -> Result<(Vec<[f32; 3]>, Vec<usize>), Str
     Ok((all, finite))
 }
 
-/// Detection on the finite points: their features and the points themselves.
-fn features(finite_points: &[[f32; 3]], c: &Config) -> Result<Features, String> {
+/// The input's points, the indices of its finite ones, and the features of those.
+struct Detected {
+    all: Vec<[f32; 3]>,
+    finite: Vec<usize>,
+    features: Features,
+}
+
+/// Checks the input and runs the configured detector on its finite points.
+fn detected(xyz: &[f32], c: &Config) -> Result<Detected, String> {
+    let (all, finite) = points_of(xyz, c)?;
+    let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
     let det = config_of(c)?.build().map_err(|e| match e {
         ConfigError::Invalid { name, reason } => format!("config.{name}: {reason}"),
         ConfigError::Model(_) => e.to_string(),
     })?;
-    detect_cloud(finite_points, det.as_ref()).map_err(|e| e.to_string())
+    let features = detect_cloud(&pts, det.as_ref()).map_err(|e| e.to_string())?;
+    Ok(Detected { all, finite, features })
 }
 
 fn detect(xyz: &[f32], config: &Config) -> Result<Box<Detection>, String> {
-    let (all, finite) = points_of(xyz, config)?;
-    let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
-    let f = features(&pts, config)?;
+    let Detected { all, finite, features: f } = detected(xyz, config)?;
     let n = all.len();
     let mut d = Detection {
         labels: vec![0; n],
@@ -259,9 +267,7 @@ fn detect(xyz: &[f32], config: &Config) -> Result<Box<Detection>, String> {
 }
 
 fn extract(xyz: &[f32], config: &Config, options: &ExtractConfig) -> Result<Box<Primitives>, String> {
-    let (all, finite) = points_of(xyz, config)?;
-    let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
-    let f = features(&pts, config)?;
+    let Detected { all, finite, features: f } = detected(xyz, config)?;
     let length = |v: f32| (v >= 0.0).then_some(v);
     let params = ExtractParams {
         threshold: length(options.threshold),
@@ -310,9 +316,8 @@ fn extract(xyz: &[f32], config: &Config, options: &ExtractConfig) -> Result<Box<
 }
 
 fn handoff(xyz: &[f32], config: &Config, n_points: usize) -> Result<Box<Handoff>, String> {
-    let (all, finite) = points_of(xyz, config)?;
+    let Detected { all, finite, features: f } = detected(xyz, config)?;
     let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
-    let f = features(&pts, config)?;
     let cloud = crate::PointCloud::try_new(pts).map_err(|e| e.to_string())?;
     let h = handoff_cloud(
         &cloud,
