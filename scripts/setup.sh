@@ -39,6 +39,13 @@ if ! python3 -c "import yaml, jsonschema" >/dev/null 2>&1; then
   python3 -m pip install -q PyYAML==6.0.2 jsonschema==4.23.0
 fi
 
+# laspy (with lazrs for LAZ) and pye57 write and read the LAS/LAZ/E57 files that the format
+# cross-check exchanges with sfcnet (scripts/crosscheck_formats.py).
+if ! python3 -c "import laspy, lazrs, pye57" >/dev/null 2>&1; then
+  say "installing laspy, lazrs and pye57 from PyPI"
+  python3 -m pip install -q laspy==2.7.0 lazrs==0.8.2 pye57==0.4.19
+fi
+
 # The B-rep training-data generator (OpenCascade through cadquery-ocp) for its seeded CI run.
 if ! python3 -c "import OCP, numpy" >/dev/null 2>&1; then
   say "installing the B-rep generator's packages (scripts/brepgen/requirements.txt)"

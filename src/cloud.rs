@@ -1,5 +1,10 @@
-//! The in-memory point cloud: f32 positions, optional normals, typed per-point attributes and the
-//! optional organisation (WIDTH×HEIGHT grid) that depth sensors and PCL use.
+//! The in-memory point cloud: f32 positions in a local frame with an f64 origin, optional
+//! normals, typed per-point attributes and the optional organisation (WIDTH×HEIGHT grid) that
+//! depth sensors and PCL use.
+//!
+//! A point's coordinates in the file are `origin + position`. Readers choose the origin (see
+//! [`choose_origin`]) so that geo-referenced clouds (UTM eastings near 10⁶ m) keep their
+//! precision, and writers add it back; every stage in between works on the local f32 positions.
 
 use thiserror::Error;
 
@@ -138,6 +143,51 @@ pub fn format_f32(v: f32) -> String {
     if v.is_nan() { "nan".into() } else { v.to_string() }
 }
 
+/// The file coordinates of point `i` as text: origin + position, with the fewest decimals that
+/// still name the same f32 position, so `500000.1` stays `500000.1` and not
+/// `500000.10000000149`.
+///
+/// # Example
+/// ```
+/// let c = sfcnet::PointCloud::from_world(&[[500_000.1, 0.0, 7.0], [500_003.0, 2.0, 9.0]], None).unwrap();
+/// assert_eq!(sfcnet::cloud::format_world(&c, 0), ["500000.1", "0", "7"]);
+/// ```
+///
+/// # Panics
+/// When `i` is out of range.
+pub fn format_world(cloud: &PointCloud, i: usize) -> [String; 3] {
+    let (p, o) = (cloud.positions()[i], cloud.origin());
+    std::array::from_fn(|a| format_coordinate(o[a], p[a]))
+}
+
+/// `origin + local` as text with the fewest decimals that still name the same f32 `local`
+/// (see [`format_world`]).
+pub fn format_coordinate(origin: f64, local: f32) -> String {
+    let v = origin + local as f64;
+    if origin == 0.0 {
+        return format_f32(local);
+    }
+    let mag = local.abs();
+    let next = f32::from_bits(mag.to_bits().saturating_add(1));
+    let gap = if next.is_finite() { (next - mag) as f64 } else { f64::from(f32::EPSILON) * mag as f64 };
+    let finest = (-(gap / 2.0).log10()).ceil().clamp(0.0, 17.0) as usize;
+    for d in finest.saturating_sub(4)..=finest {
+        let s = format!("{v:.d$}");
+        if s.parse::<f64>().is_ok_and(|back| (back - origin) as f32 == local) {
+            return trim_decimals(s);
+        }
+    }
+    v.to_string()
+}
+
+fn trim_decimals(s: String) -> String {
+    if !s.contains('.') {
+        return s;
+    }
+    let t = s.trim_end_matches('0').trim_end_matches('.');
+    if t.is_empty() || t == "-" { "0".into() } else { t.to_string() }
+}
+
 /// Parses an f32, accepting `nan`/`inf` spellings as C's `strtof` does.
 pub fn parse_float(tok: &str) -> Option<f32> {
     tok.parse::<f32>().ok()
@@ -233,16 +283,85 @@ impl Grid {
     }
 }
 
-/// A point cloud with f32 positions, optional normals and per-point attributes.
+/// The integer grid that LAS stores coordinates on: `coordinate = offset + scale · integer`.
+/// A cloud read from LAS keeps its file's grid so that writing it back gives the same integers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantization {
+    /// Grid step per axis (LAS `x_scale_factor` …), positive.
+    pub scale: [f64; 3],
+    /// Grid offset per axis (LAS `x_offset` …).
+    pub offset: [f64; 3],
+}
+
+impl Quantization {
+    /// The grid value nearest to `v` on `axis`.
+    pub fn snap(&self, axis: usize, v: f64) -> f64 {
+        self.offset[axis] + self.scale[axis] * ((v - self.offset[axis]) / self.scale[axis]).round()
+    }
+}
+
+/// The origin a reader gives a cloud whose file coordinates are `points`.
+///
+/// The origin stays zero unless casting the coordinates to f32 would move a point by more than
+/// a millionth of the cloud's extent (a point at 5·10⁵ m keeps only ~3 cm as f32). Otherwise it
+/// is the centre of the bounding box, rounded to a power of ten below the extent (or snapped to
+/// `grid`), so the local positions are small and exact to about 10⁻⁷ of the extent. A cloud
+/// without extent (one point, or coincident points) keeps the zero origin.
+///
+/// # Example
+/// ```
+/// let far = [[500_000.25, 4_000_000.5, 10.0], [500_010.75, 4_000_020.0, 12.5]];
+/// let o = sfcnet::cloud::choose_origin(&far, None);
+/// assert_eq!(o, [500_010.0, 4_000_010.0, 10.0]); // the centre, rounded to tens (extent 19.5)
+/// assert_eq!(sfcnet::cloud::choose_origin(&[[0.5, 1.0, 2.0]], None), [0.0; 3]);
+/// ```
+pub fn choose_origin(points: &[[f64; 3]], grid: Option<&Quantization>) -> [f64; 3] {
+    let Some(first) = points.first() else { return [0.0; 3] };
+    let (mut lo, mut hi) = (*first, *first);
+    for p in points {
+        for a in 0..3 {
+            lo[a] = lo[a].min(p[a]);
+            hi[a] = hi[a].max(p[a]);
+        }
+    }
+    origin_for_bounds(lo, hi, grid)
+}
+
+/// [`choose_origin`] from the bounding box alone (LAS headers carry it), so a streaming reader
+/// can place points before it has seen them all.
+pub fn origin_for_bounds(lo: [f64; 3], hi: [f64; 3], grid: Option<&Quantization>) -> [f64; 3] {
+    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max);
+    let far = (0..3).map(|a| lo[a].abs().max(hi[a].abs())).fold(0.0f64, f64::max);
+    // f32 rounding moves a coordinate c by up to |c|·2⁻²⁴.
+    // A lone point (or coincident ones) has no extent to be precise about.
+    if !(extent.is_finite() && far.is_finite()) || extent == 0.0 || far * 2f64.powi(-24) <= extent * 1e-6 {
+        return [0.0; 3];
+    }
+    std::array::from_fn(|a| {
+        let c = 0.5 * (lo[a] + hi[a]);
+        match grid {
+            Some(g) => g.snap(a, c),
+            None => {
+                let step = 10f64.powf(extent.log10().floor());
+                (c / step).round() * step
+            }
+        }
+    })
+}
+
+/// A point cloud with f32 positions in a local frame, optional normals and per-point attributes.
 ///
 /// Every per-point array has exactly one entry per point and positions are finite: the
-/// constructors check both, so downstream stages never meet a NaN.
+/// constructors check both, so downstream stages never meet a NaN. The file coordinates of
+/// point `i` are [`PointCloud::world`]`(i)` = origin + position.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct PointCloud {
     positions: Vec<[f32; 3]>,
     normals: Option<Vec<[f32; 3]>>,
     attributes: Vec<Attribute>,
     grid: Option<Grid>,
+    origin: [f64; 3],
+    quantization: Option<Quantization>,
 }
 
 fn first_non_finite(v: &[[f32; 3]]) -> Option<usize> {
@@ -268,6 +387,8 @@ impl PointCloud {
             return Err(CloudError::Index { index: bad, len: self.len() });
         }
         let mut out = PointCloud::try_new(indices.iter().map(|&i| self.positions()[i]).collect())?;
+        out.origin = self.origin;
+        out.quantization = self.quantization;
         if let Some(n) = self.normals() {
             out.set_normals(Some(indices.iter().map(|&i| n[i]).collect()))?;
         }
@@ -293,6 +414,77 @@ impl PointCloud {
             return Err(CloudError::NonFinite { what: "position", index });
         }
         Ok(PointCloud { positions, ..Default::default() })
+    }
+
+    /// Builds a cloud from file coordinates in f64, choosing the origin with [`choose_origin`].
+    ///
+    /// # Example
+    /// ```
+    /// let c = sfcnet::PointCloud::from_world(&[[500_000.5, 0.0, 0.0], [500_001.5, 1.0, 1.0]], None).unwrap();
+    /// assert_eq!(c.origin(), [500_001.0, 1.0, 1.0]);
+    /// assert_eq!(c.positions()[0], [-0.5, -1.0, -1.0]);
+    /// assert_eq!(c.world(1), [500_001.5, 1.0, 1.0]);
+    /// ```
+    ///
+    /// # Errors
+    /// A coordinate that is not finite.
+    pub fn from_world(points: &[[f64; 3]], grid: Option<Quantization>) -> Result<Self, CloudError> {
+        if let Some(index) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
+            return Err(CloudError::NonFinite { what: "position", index });
+        }
+        let origin = choose_origin(points, grid.as_ref());
+        let local = points.iter().map(|p| std::array::from_fn(|a| (p[a] - origin[a]) as f32)).collect();
+        let mut cloud = PointCloud::try_new(local)?;
+        cloud.origin = origin;
+        cloud.quantization = grid;
+        Ok(cloud)
+    }
+
+    /// The f64 origin of the local frame: file coordinates = origin + position.
+    pub fn origin(&self) -> [f64; 3] {
+        self.origin
+    }
+
+    /// Sets the origin (the positions are not moved).
+    ///
+    /// # Errors
+    /// A coordinate that is not finite.
+    pub fn set_origin(&mut self, origin: [f64; 3]) -> Result<(), CloudError> {
+        if !origin.iter().all(|c| c.is_finite()) {
+            return Err(CloudError::NonFinite { what: "origin", index: 0 });
+        }
+        self.origin = origin;
+        Ok(())
+    }
+
+    /// Whether the origin is not zero, i.e. writers must add it back in f64.
+    pub fn has_origin(&self) -> bool {
+        self.origin != [0.0; 3]
+    }
+
+    /// The file coordinates of point `i` (origin + position, in f64).
+    ///
+    /// # Panics
+    /// When `i` is out of range.
+    pub fn world(&self, i: usize) -> [f64; 3] {
+        let p = self.positions[i];
+        std::array::from_fn(|a| self.origin[a] + p[a] as f64)
+    }
+
+    /// Gives this cloud the origin and integer grid of `other`, for a cloud derived from it.
+    pub fn set_frame_of(&mut self, other: &PointCloud) {
+        self.origin = other.origin;
+        self.quantization = other.quantization;
+    }
+
+    /// The LAS integer grid the coordinates came on, when read from LAS/LAZ.
+    pub fn quantization(&self) -> Option<Quantization> {
+        self.quantization
+    }
+
+    /// Sets (or removes) the integer grid that a LAS writer uses.
+    pub fn set_quantization(&mut self, grid: Option<Quantization>) {
+        self.quantization = grid;
     }
 
     /// Number of points.

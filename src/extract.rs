@@ -101,6 +101,23 @@ pub enum Primitive {
     },
 }
 
+impl Primitive {
+    /// The same primitive moved by `by` (from a cloud's local frame to its file coordinates).
+    pub fn translated(&self, by: [f64; 3]) -> Primitive {
+        let add = |p: &[f64; 3]| -> [f64; 3] { std::array::from_fn(|a| p[a] + by[a]) };
+        match self {
+            Primitive::Segment { start, end } => Primitive::Segment { start: add(start), end: add(end) },
+            Primitive::Circle { center, .. } => {
+                let mut c = self.clone();
+                if let Primitive::Circle { center: moved, .. } = &mut c {
+                    *moved = add(center);
+                }
+                c
+            }
+        }
+    }
+}
+
 /// One extracted primitive with its support.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Extracted {

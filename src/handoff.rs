@@ -215,6 +215,7 @@ pub fn handoff_cloud(
         flags = keep.iter().map(|&i| flags[i]).collect();
     }
     let mut out = PointCloud::try_new(pts)?;
+    out.set_frame_of(input);
     out.set_normals(Some(normals))?;
     out.add_attribute(Attribute::from_u8("sharp", flags.iter().map(|&s| s as u8).collect()))?;
     Ok(out)

@@ -420,6 +420,46 @@ fn path_param(save: bool, help: &'static str) -> ParamSpec {
     }
 }
 
+fn las_write_params() -> Vec<ParamSpec> {
+    let mut v = vec![
+        ParamSpec {
+            name: "filename",
+            human: "Output file",
+            kind: ParamType::Path { save: true },
+            default: Value::Path("out.las".into()),
+            help: "The .las or .laz file to write.",
+        },
+        ParamSpec {
+            name: "minor_version",
+            human: "LAS minor version",
+            kind: ParamType::Int { min: 2, max: 4 },
+            default: Value::Int(4),
+            help: "LAS 1.2, 1.3 or 1.4 (PDAL's minor_version); extra bytes need no particular version.",
+        },
+        ParamSpec {
+            name: "classify_sharp",
+            human: "Classification of sharp points",
+            kind: ParamType::Int { min: -1, max: 255 },
+            default: Value::Int(-1),
+            help: "Give points whose `sharp` attribute is 1 this classification code; -1 leaves every classification as it is.",
+        },
+    ];
+    for (name, human, help) in [
+        ("scale_x", "Scale x", "Grid step in x (PDAL's scale_x); 0: the input's grid, else 10^-7 of the extent."),
+        ("scale_y", "Scale y", "Grid step in y; 0 as for scale_x."),
+        ("scale_z", "Scale z", "Grid step in z; 0 as for scale_x."),
+    ] {
+        v.push(ParamSpec {
+            name,
+            human,
+            kind: ParamType::Float { min: 0.0, max: 1e9 },
+            default: Value::Float(0.0),
+            help,
+        });
+    }
+    v
+}
+
 /// Every operation, in a stable order.
 pub fn registry() -> Vec<OpSpec> {
     vec![
@@ -427,9 +467,18 @@ pub fn registry() -> Vec<OpSpec> {
             name: "read",
             human: "File: Import Point Cloud",
             python: "load_new_point_cloud",
-            description: "Reads a cloud (PLY, PCD, XYZ/TXT, OBJ by extension); replaces the current one.",
-            params: vec![path_param(false, "The file to read.")],
-            stages: &["readers.ply", "readers.pcd", "readers.xyz", "readers.obj"],
+            description: "Reads a cloud (PLY, PCD, XYZ/TXT, OBJ, LAS/LAZ, E57 by extension); replaces the current one.",
+            params: vec![
+                path_param(false, "The file to read."),
+                ParamSpec {
+                    name: "scan",
+                    human: "E57 scan",
+                    kind: ParamType::Int { min: -1, max: i64::from(u16::MAX) },
+                    default: Value::Int(-1),
+                    help: "E57 only: read this scan (0-based); -1 reads every scan, each with its pose, into one cloud.",
+                },
+            ],
+            stages: &["readers.ply", "readers.pcd", "readers.xyz", "readers.obj", "readers.las", "readers.e57"],
             reader: true,
             run: run_read,
         },
@@ -451,6 +500,16 @@ pub fn registry() -> Vec<OpSpec> {
             stages: &["writers.ply", "writers.pcd", "writers.xyz"],
             reader: false,
             run: run_write,
+        },
+        OpSpec {
+            name: "write_las",
+            human: "File: Export LAS/LAZ",
+            python: "save_current_point_cloud_las",
+            description: "Writes the current cloud as LAS 1.4 (LAZ when the name ends in .laz): a LAS input's grid and fields kept, every other attribute as extra bytes; passes the cloud on unchanged.",
+            params: las_write_params(),
+            stages: &["writers.las"],
+            reader: false,
+            run: run_write_las,
         },
         OpSpec {
             name: "normalize",
@@ -794,12 +853,37 @@ fn err(e: impl std::fmt::Display) -> String {
 }
 
 fn run_read(a: &Args, _: &PointCloud) -> Result<PointCloud, String> {
-    crate::io::read_cloud(std::path::Path::new(a.path("filename")?), None).map_err(err)
+    let path = std::path::Path::new(a.path("filename")?);
+    match usize::try_from(a.int("scan")?) {
+        Ok(scan) if crate::io::Format::from_path(path) == Some(crate::io::Format::E57) => {
+            crate::io::read_e57(path, Some(scan)).map(|(c, _)| c).map_err(err)
+        }
+        Ok(_) => Err("`scan` applies to E57 files only".into()),
+        Err(_) => crate::io::read_cloud(path, None).map_err(err),
+    }
 }
 
 fn run_write(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
-    let opts = crate::io::WriteOptions { ascii: a.flag("ascii")?, big_endian: false };
+    let opts = crate::io::WriteOptions { ascii: a.flag("ascii")?, big_endian: false, ..Default::default() };
     crate::io::write_cloud(std::path::Path::new(a.path("filename")?), cloud, None, opts).map_err(err)?;
+    Ok(cloud.clone())
+}
+
+fn run_write_las(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let path = std::path::Path::new(a.path("filename")?);
+    let scale = [a.float("scale_x")?, a.float("scale_y")?, a.float("scale_z")?];
+    let classify = a.int("classify_sharp")?;
+    let las = crate::io::LasWriteOptions {
+        compress: path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz")),
+        minor_version: Some(a.int("minor_version")? as u8),
+        scale: scale.iter().all(|&s| s > 0.0).then_some(scale),
+        offset: None,
+        classify_sharp: u8::try_from(classify).ok(),
+    };
+    if scale.iter().any(|&s| s > 0.0) && !scale.iter().all(|&s| s > 0.0) {
+        return Err("scale_x, scale_y and scale_z are set together (all 0 for the automatic grid)".into());
+    }
+    crate::io::write_las(path, cloud, &las).map_err(err)?;
     Ok(cloud.clone())
 }
 
@@ -817,9 +901,8 @@ fn run_reconstruction_handoff(a: &Args, cloud: &PointCloud) -> Result<PointCloud
 
 fn run_crop(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
     let (lo, hi) = (a.position("min")?, a.position("max")?);
-    let keep: Vec<usize> = (0..cloud.len())
-        .filter(|&i| (0..3).all(|k| (lo[k]..=hi[k]).contains(&(cloud.positions()[i][k] as f64))))
-        .collect();
+    let keep: Vec<usize> =
+        (0..cloud.len()).filter(|&i| (0..3).all(|k| (lo[k]..=hi[k]).contains(&cloud.world(i)[k]))).collect();
     if keep.is_empty() {
         return Err("no point lies inside the box".into());
     }
@@ -849,6 +932,9 @@ fn run_normalize(_: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
     let norm = Normalization::fit(cloud.positions()).map_err(err)?;
     let mut out = cloud.clone();
     out.set_positions(norm.apply_all(cloud.positions())).map_err(err)?;
+    // The normalised cloud has coordinates of its own: no origin, no LAS grid.
+    out.set_origin([0.0; 3]).map_err(err)?;
+    out.set_quantization(None);
     Ok(out)
 }
 
@@ -859,7 +945,9 @@ fn run_subsample(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
         let keep = farthest_point_sampling(cloud.positions(), a.count("points")?, a.int("seed")? as u64);
         keep.iter().map(|&i| cloud.positions()[i]).collect()
     };
-    PointCloud::try_new(pts).map_err(err)
+    let mut out = PointCloud::try_new(pts).map_err(err)?;
+    out.set_frame_of(cloud);
+    Ok(out)
 }
 
 fn run_estimate_normals(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
@@ -901,5 +989,7 @@ fn run_resample_creases(a: &Args, cloud: &PointCloud) -> Result<PointCloud, Stri
     for p in &prims {
         pts.extend(p.sample(spacing).into_iter().map(|q| q.map(|c| c as f32)));
     }
-    PointCloud::try_new(pts).map_err(err)
+    let mut out = PointCloud::try_new(pts).map_err(err)?;
+    out.set_frame_of(cloud);
+    Ok(out)
 }

@@ -4,8 +4,9 @@
 //! Vertex properties, in order: `x y z` (input position, input coordinates), `nx ny nz` when
 //! the input had normals, the input's own extra attributes, then `sharp` (uchar 0/1),
 //! `sharpness` (float in [0,1]), `dx dy dz` (float displacement in input units, zero where not
-//! sharp) and `red green blue` (uchar: sharp points red, others grey). Input attributes with
-//! one of these names are replaced.
+//! sharp) and `red green blue` (uchar: sharp points red, others grey) unless the input has its
+//! own colours, which are kept (a scan's RGB is data, not decoration). Other input attributes
+//! with one of these names are replaced.
 
 use crate::cloud::{Attribute, CloudError, PointCloud};
 use crate::detect::Features;
@@ -25,8 +26,11 @@ pub const DETECTION_ATTRIBUTES: [&str; 8] = ["sharp", "sharpness", "dx", "dy", "
 pub fn annotate(input: &PointCloud, features: &Features) -> Result<PointCloud, CloudError> {
     let d = &features.detection;
     let mut out = input.clone();
+    let coloured = ["red", "green", "blue"].iter().all(|n| input.attribute(n).is_some());
     for name in DETECTION_ATTRIBUTES {
-        out.remove_attribute(name);
+        if !(coloured && ["red", "green", "blue"].contains(&name)) {
+            out.remove_attribute(name);
+        }
     }
     let col = |c: usize| -> Vec<u8> { d.sharp.iter().map(|&s| if s { SHARP_RGB[c] } else { SMOOTH_RGB[c] }).collect() };
     out.add_attribute(Attribute::from_u8("sharp", d.sharp.iter().map(|&s| s as u8).collect()))?;
@@ -35,8 +39,10 @@ pub fn annotate(input: &PointCloud, features: &Features) -> Result<PointCloud, C
         let v: Vec<f32> = d.displacement.iter().map(|v| v[a]).collect();
         out.add_attribute(Attribute::from_f32(name, &v))?;
     }
-    for (c, name) in ["red", "green", "blue"].into_iter().enumerate() {
-        out.add_attribute(Attribute::from_u8(name, col(c)))?;
+    if !coloured {
+        for (c, name) in ["red", "green", "blue"].into_iter().enumerate() {
+            out.add_attribute(Attribute::from_u8(name, col(c)))?;
+        }
     }
     Ok(out)
 }

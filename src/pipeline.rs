@@ -4,11 +4,12 @@
 //! ([`crate::ops`]), so names, defaults, ranges and help are the registry's. The schema is
 //! documented in `docs/pipelines.md` and published as `docs/pipeline.schema.json`.
 //!
-//! Stage types: `readers.ply|pcd|xyz|obj` (option `filename`, a glob pattern allowed: the
-//! pipeline then runs once per matched file), `filters.<operation>` for every registry operation
-//! (`filters.primitives` = `extract_primitives`), `handoff.reconstruction`,
-//! `writers.ply|pcd|xyz` (`filename`, `ascii`) and `writers.png` (`filename`, `view`, `width`,
-//! `height`, `primitives`). In writer file names `{stem}` is replaced by the input file's stem.
+//! Stage types: `readers.ply|pcd|xyz|obj|las|e57` (option `filename`, a glob pattern allowed:
+//! the pipeline then runs once per matched file; `scan` for E57), `filters.<operation>` for
+//! every registry operation (`filters.primitives` = `extract_primitives`),
+//! `handoff.reconstruction`, `writers.ply|pcd|xyz` (`filename`, `ascii`), `writers.las`
+//! (`filename`, PDAL's `minor_version` and `scale_x|y|z`, `classify_sharp`) and `writers.png`
+//! (`filename`, `view`, `width`, `height`, `primitives`). In writer file names `{stem}` is replaced by the input file's stem.
 //!
 //! Everything is validated before anything runs, with the line and column of the offending
 //! YAML node and the expected type or the valid names. A run keeps every output in a staging
@@ -431,7 +432,9 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
         ) {
             let f = values.iter().find(|(n, _)| *n == "filename").map(|(_, v)| v.to_string()).unwrap_or_default();
             let fext = Path::new(&f).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-            let ok = fext == ext || (ext == "xyz" && fext == "txt");
+            let ok = fext == ext
+                || (ext == "xyz" && ["txt", "pts", "xyzn"].contains(&fext.as_str()))
+                || (ext == "las" && fext == "laz");
             if !ok {
                 return Err(at(line, col, format!("`{kind}` expects a .{ext} file name, got `{f}`")));
             }

@@ -153,6 +153,6 @@ fn obj_bad_faces() {
 fn missing_file_and_unknown_extension() {
     let e = read_cloud(std::path::Path::new("/nonexistent/dir/cloud.ply"), None).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/dir/cloud.ply"));
-    let (_d, p) = file("cloud.las", b"x");
+    let (_d, p) = file("cloud.dxf", b"x");
     assert_has(&read_cloud(&p, None).unwrap_err().to_string(), &["cannot tell the format"]);
 }

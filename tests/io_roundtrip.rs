@@ -48,9 +48,9 @@ fn ply_all_encodings_keep_every_bit() {
     let d = tmp();
     let c = sample_cloud(true);
     for (name, opts) in [
-        ("a.ply", WriteOptions { ascii: true, big_endian: false }),
-        ("le.ply", WriteOptions { ascii: false, big_endian: false }),
-        ("be.ply", WriteOptions { ascii: false, big_endian: true }),
+        ("a.ply", WriteOptions { ascii: true, big_endian: false, ..Default::default() }),
+        ("le.ply", WriteOptions { ascii: false, big_endian: false, ..Default::default() }),
+        ("be.ply", WriteOptions { ascii: false, big_endian: true, ..Default::default() }),
     ] {
         let back = roundtrip(&d.path().join(name), &c, opts);
         assert_eq!(back, c, "{name}");
@@ -62,7 +62,7 @@ fn pcd_ascii_and_binary_round_trip() {
     let d = tmp();
     let c = sample_cloud(true);
     for (name, ascii) in [("a.pcd", true), ("b.pcd", false)] {
-        let back = roundtrip(&d.path().join(name), &c, WriteOptions { ascii, big_endian: false });
+        let back = roundtrip(&d.path().join(name), &c, WriteOptions { ascii, big_endian: false, ..Default::default() });
         assert_eq!(back, c, "{name}");
     }
 }
@@ -166,7 +166,7 @@ fn organised_pcd_skips_nan_and_keeps_the_grid() {
     assert_eq!(c.grid().unwrap().skipped(), 2);
     // Writing it back restores the organisation with NaN in the skipped cells.
     let out = d.path().join("back.pcd");
-    write_cloud(&out, &c, None, WriteOptions { ascii: true, big_endian: false }).unwrap();
+    write_cloud(&out, &c, None, WriteOptions { ascii: true, big_endian: false, ..Default::default() }).unwrap();
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.contains("WIDTH 3\nHEIGHT 2\n"));
     let body: Vec<&str> = text.lines().skip_while(|l| !l.starts_with("DATA")).skip(1).collect();

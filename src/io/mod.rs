@@ -1,9 +1,16 @@
-//! Reading and writing point clouds (PLY, PCD, XYZ) and triangle meshes (OBJ).
+//! Reading and writing point clouds (PLY, PCD, XYZ, LAS/LAZ, E57) and triangle meshes (OBJ).
 //!
-//! Every parser here is hand-written because the available crates either panic on hostile
-//! input or report errors without a location; ours name the file, the element or line, and the
-//! problem, and never panic. Each reader first loads the file into memory (linear in its size).
+//! The PLY, PCD, XYZ and OBJ parsers are hand-written because the available crates either panic
+//! on hostile input or report errors without a location; ours name the file, the element or
+//! line, and the problem, and never panic. Each of them first loads the file into memory (linear
+//! in its size). LAS/LAZ and E57 go through the `las` and `e57` crates, with the header checked
+//! first and the points decoded in batches.
+//!
+//! Every reader keeps large coordinates exact through the cloud's f64 origin, and every writer
+//! adds it back (see [`crate::cloud::choose_origin`]).
 
+mod e57;
+mod las;
 mod obj;
 mod pcd;
 mod ply;
@@ -16,6 +23,8 @@ use thiserror::Error;
 use crate::cloud::{CloudError, PointCloud};
 use crate::mesh::TriMesh;
 
+pub use self::e57::{E57Report, E57ScanReport, read_e57};
+pub use self::las::{LasWriteOptions, STANDARD_FIELDS as LAS_FIELDS, read_las, write_las};
 pub use obj::{parse_obj, read_obj};
 pub use pcd::{PcdEncoding, parse_pcd, write_pcd};
 pub use ply::{PlyEncoding, parse_ply, write_ply};
@@ -95,6 +104,10 @@ pub enum Format {
     Xyz,
     /// Wavefront OBJ triangle mesh (read only; its vertices form the cloud).
     Obj,
+    /// ASPRS LAS 1.0–1.4; LASzip-compressed when the extension is `.laz`.
+    Las,
+    /// ASTM E57 (read only).
+    E57,
 }
 
 impl Format {
@@ -104,13 +117,15 @@ impl Format {
         Format::from_name(&ext)
     }
 
-    /// The format called `name` (`ply`, `pcd`, `xyz`, `txt`, `pts`, `obj`).
+    /// The format called `name` (`ply`, `pcd`, `xyz`, `txt`, `pts`, `obj`, `las`, `laz`, `e57`).
     pub fn from_name(name: &str) -> Option<Format> {
         match name.to_ascii_lowercase().as_str() {
             "ply" => Some(Format::Ply),
             "pcd" => Some(Format::Pcd),
             "xyz" | "txt" | "pts" | "xyzn" => Some(Format::Xyz),
             "obj" => Some(Format::Obj),
+            "las" | "laz" => Some(Format::Las),
+            "e57" => Some(Format::E57),
             _ => None,
         }
     }
@@ -122,6 +137,8 @@ impl Format {
             Format::Pcd => "pcd",
             Format::Xyz => "xyz",
             Format::Obj => "obj",
+            Format::Las => "las",
+            Format::E57 => "e57",
         }
     }
 }
@@ -129,7 +146,7 @@ impl Format {
 fn resolve_format(path: &Path, format: Option<Format>) -> Result<Format, IoError> {
     format.or_else(|| Format::from_path(path)).ok_or_else(|| IoError::Format {
         path: path.to_path_buf(),
-        reason: "cannot tell the format from the extension (known: .ply .pcd .xyz .txt .pts .obj); pass it explicitly"
+        reason: "cannot tell the format from the extension (known: .ply .pcd .xyz .txt .pts .obj .las .laz .e57); pass it explicitly"
             .into(),
     })
 }
@@ -150,12 +167,21 @@ fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
 /// [`IoError`] naming the file and the place in it; an empty cloud is [`IoError::Empty`].
 pub fn read_cloud(path: &Path, format: Option<Format>) -> Result<PointCloud, IoError> {
     let format = resolve_format(path, format)?;
+    let cloud = match format {
+        Format::Las => Some(read_las(path)?),
+        Format::E57 => Some(read_e57(path, None)?.0),
+        _ => None,
+    };
+    if let Some(cloud) = cloud {
+        return if cloud.is_empty() { Err(IoError::Empty { path: path.to_path_buf() }) } else { Ok(cloud) };
+    }
     let bytes = read_bytes(path)?;
     let cloud = match format {
         Format::Ply => parse_ply(&bytes),
         Format::Pcd => parse_pcd(&bytes),
         Format::Xyz => parse_xyz(&bytes),
         Format::Obj => parse_obj(&bytes).map(|m| m.vertex_cloud()),
+        Format::Las | Format::E57 => unreachable!("read above"),
     }
     .map_err(|e| located(path, e))?;
     if cloud.is_empty() {
@@ -165,18 +191,20 @@ pub fn read_cloud(path: &Path, format: Option<Format>) -> Result<PointCloud, IoE
 }
 
 /// Options for [`write_cloud`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WriteOptions {
     /// Text instead of binary (PLY ascii, PCD ascii). XYZ is always text.
     pub ascii: bool,
     /// For PLY binary: big-endian instead of little-endian.
     pub big_endian: bool,
+    /// For LAS/LAZ: version, grid and classification (compression follows the extension).
+    pub las: LasWriteOptions,
 }
 
 /// Writes a point cloud; the format comes from the extension unless `format` is given.
 ///
 /// # Errors
-/// OS errors, or [`IoError::Format`] for OBJ (sfcnet does not write meshes as clouds).
+/// OS errors, or [`IoError::Format`] for OBJ and E57 (not written) and for values LAS cannot hold.
 pub fn write_cloud(
     path: &Path,
     cloud: &PointCloud,
@@ -184,6 +212,17 @@ pub fn write_cloud(
     options: WriteOptions,
 ) -> Result<(), IoError> {
     let bytes = match resolve_format(path, format)? {
+        Format::Las => {
+            let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
+            let las = LasWriteOptions { compress: options.las.compress || laz, ..options.las };
+            return write_las(path, cloud, &las);
+        }
+        Format::E57 => {
+            return Err(IoError::Format {
+                path: path.to_path_buf(),
+                reason: "writing E57 is not supported; use .las, .laz or .ply".into(),
+            });
+        }
         Format::Ply => {
             let enc = match (options.ascii, options.big_endian) {
                 (true, _) => PlyEncoding::Ascii,

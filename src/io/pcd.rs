@@ -195,11 +195,12 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PointCloud, ParseError> {
     for i in 0..n {
         let p = [decode(i, fx, 0), decode(i, fy, 0), decode(i, fz, 0)];
         if p.iter().all(|c| c.is_finite()) {
-            positions.push(p.map(|c| c as f32));
+            positions.push(p);
             cells.push(i);
         }
     }
-    let mut cloud = PointCloud::try_new(positions).map_err(cloud_error)?;
+    let mut cloud = PointCloud::from_world(&positions, None).map_err(cloud_error)?;
+    drop(positions);
     let nidx = (field_index("normal_x"), field_index("normal_y"), field_index("normal_z"));
     let normal_fields = match nidx {
         (Some(a), Some(b), Some(c)) => {
@@ -349,10 +350,12 @@ fn decompress(
 }
 
 /// Serialises a cloud as PCD v0.7. Clouds with a [`Grid`] are written organised, skipped cells
-/// as NaN (attributes 0).
+/// as NaN (attributes 0). `x y z` are `F 4`, or `F 8` when the cloud has an origin (large
+/// coordinates keep their precision; PCL's float point types then need a conversion).
 pub fn write_pcd(cloud: &PointCloud, encoding: PcdEncoding) -> Vec<u8> {
+    let wide = cloud.has_origin();
     let mut names = vec!["x".to_string(), "y".into(), "z".into()];
-    let mut types = vec![("F", 4usize); 3];
+    let mut types = vec![("F", if wide { 8 } else { 4usize }); 3];
     if cloud.normals().is_some() {
         names.extend(["normal_x".to_string(), "normal_y".into(), "normal_z".into()]);
         types.extend([("F", 4); 3]);
@@ -394,9 +397,15 @@ pub fn write_pcd(cloud: &PointCloud, encoding: PcdEncoding) -> Vec<u8> {
             }
             None => [f32::NAN; 6],
         };
+        let world = cell.map_or([f64::NAN; 3], |i| cloud.world(i));
         match encoding {
             PcdEncoding::Ascii => {
-                let mut fields: Vec<String> = floats[..nfloat].iter().map(|&v| crate::cloud::format_f32(v)).collect();
+                let mut fields: Vec<String> = match (wide, cell) {
+                    (true, Some(i)) => crate::cloud::format_world(cloud, i).into_iter().collect(),
+                    (true, None) => vec!["nan".into(); 3],
+                    (false, _) => floats[..3].iter().map(|&v| crate::cloud::format_f32(v)).collect(),
+                };
+                fields.extend(floats[3..nfloat].iter().map(|&v| crate::cloud::format_f32(v)));
                 for a in cloud.attributes() {
                     fields.push(match cell {
                         Some(i) => a.scalar().format_le(a.bytes(i)),
@@ -407,7 +416,12 @@ pub fn write_pcd(cloud: &PointCloud, encoding: PcdEncoding) -> Vec<u8> {
                 out.push(b'\n');
             }
             PcdEncoding::Binary => {
-                for v in &floats[..nfloat] {
+                if wide {
+                    world.iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+                } else {
+                    floats[..3].iter().for_each(|v| out.extend_from_slice(&v.to_le_bytes()));
+                }
+                for v in &floats[3..nfloat] {
                     out.extend_from_slice(&v.to_le_bytes());
                 }
                 for a in cloud.attributes() {

@@ -294,26 +294,29 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
         Property::Scalar { ty, .. } => *ty,
         Property::List { .. } => unreachable!("x/y/z/nx/ny/nz are found among scalar properties"),
     };
-    let vec3 = |idx: [usize; 3], what: &str| -> Result<Vec<[f32; 3]>, ParseError> {
+    let vec3 = |idx: [usize; 3], what: &str| -> Result<Vec<[f64; 3]>, ParseError> {
         let tys = idx.map(scalar_of);
         let mut out = Vec::with_capacity(vertex.count);
         for i in 0..vertex.count {
-            let mut p = [0f32; 3];
+            let mut p = [0f64; 3];
             for a in 0..3 {
                 let s = tys[a].size();
                 let v = tys[a].decode_le(&columns[idx[a]][i * s..(i + 1) * s]);
                 if !v.is_finite() {
                     return Err(ParseError::new(format!("vertex {i}"), format!("{what} is not finite ({v})")));
                 }
-                p[a] = v as f32;
+                p[a] = v;
             }
             out.push(p);
         }
         Ok(out)
     };
     let positions = vec3([px, py, pz], "position")?;
-    let normals = normal_idx.map(|idx| vec3(idx, "normal")).transpose()?;
-    let mut cloud = PointCloud::try_new(positions).map_err(cloud_error)?;
+    let normals = normal_idx
+        .map(|idx| vec3(idx, "normal").map(|n| n.iter().map(|v| v.map(|c| c as f32)).collect()))
+        .transpose()?;
+    let mut cloud = PointCloud::from_world(&positions, None).map_err(cloud_error)?;
+    drop(positions);
     cloud.set_normals(normals).map_err(cloud_error)?;
     let reserved = |k: usize| [px, py, pz].contains(&k) || normal_idx.is_some_and(|n| n.contains(&k));
     for (k, p) in vertex.properties.iter().enumerate() {
@@ -359,7 +362,8 @@ fn read_property(body: &mut Body, p: &Property, out: &mut Vec<u8>, ascii: bool) 
     }
 }
 
-/// Serialises a cloud as PLY: `x y z` float, `nx ny nz` float when present, then each attribute
+/// Serialises a cloud as PLY: `x y z` (float, or double when the cloud has an origin, so that
+/// large coordinates keep their precision), `nx ny nz` float when present, then each attribute
 /// in its own type.
 pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
     let enc_name = match encoding {
@@ -372,7 +376,9 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
         env!("CARGO_PKG_VERSION"),
         cloud.len()
     );
-    head.push_str("property float x\nproperty float y\nproperty float z\n");
+    let wide = cloud.has_origin();
+    let xyz_ty = if wide { "double" } else { "float" };
+    head.push_str(&format!("property {xyz_ty} x\nproperty {xyz_ty} y\nproperty {xyz_ty} z\n"));
     if cloud.normals().is_some() {
         head.push_str("property float nx\nproperty float ny\nproperty float nz\n");
     }
@@ -383,14 +389,17 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
     let mut out = head.into_bytes();
     let normals = cloud.normals();
     let row_floats = |i: usize| {
-        let p = cloud.positions()[i];
+        let p = if wide { [0.0; 3] } else { cloud.positions()[i] };
         let n = normals.map(|n| n[i]);
-        p.into_iter().chain(n.into_iter().flatten())
+        let xyz = (!wide).then_some(p).into_iter().flatten();
+        xyz.chain(n.into_iter().flatten())
     };
     match encoding {
         PlyEncoding::Ascii => {
             for i in 0..cloud.len() {
-                let mut fields: Vec<String> = row_floats(i).map(crate::cloud::format_f32).collect();
+                let mut fields: Vec<String> =
+                    if wide { crate::cloud::format_world(cloud, i).into_iter().collect() } else { Vec::new() };
+                fields.extend(row_floats(i).map(crate::cloud::format_f32));
                 fields.extend(cloud.attributes().iter().map(|a| a.scalar().format_le(a.bytes(i))));
                 out.extend_from_slice(fields.join(" ").as_bytes());
                 out.push(b'\n');
@@ -399,6 +408,11 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
         PlyEncoding::BinaryLittleEndian | PlyEncoding::BinaryBigEndian => {
             let be = encoding == PlyEncoding::BinaryBigEndian;
             for i in 0..cloud.len() {
+                if wide {
+                    for v in cloud.world(i) {
+                        out.extend_from_slice(&if be { v.to_be_bytes() } else { v.to_le_bytes() });
+                    }
+                }
                 for v in row_floats(i) {
                     out.extend_from_slice(&if be { v.to_be_bytes() } else { v.to_le_bytes() });
                 }

@@ -49,7 +49,7 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     ];
     for (name, file, ascii) in cases {
         let path = dir.path().join(file);
-        let opts = WriteOptions { ascii, big_endian: false };
+        let opts = WriteOptions { ascii, big_endian: false, ..Default::default() };
         let (w, wm) = time(repeat, || write_cloud(&path, &big, None, opts).expect("bench write"));
         rows.push(Row { what: format!("write {name}"), n: largest, median_ms: w, extra_mib: wm });
         let fmt = Format::from_path(&path);

@@ -59,14 +59,18 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     let ex = extract_features(&f, &params);
     spin.finish_and_clear();
     let prims: Vec<sfcnet::extract::Primitive> = ex.primitives.iter().map(|p| p.primitive.clone()).collect();
+    let world_prims: Vec<sfcnet::extract::Primitive> = prims.iter().map(|p| p.translated(cloud.origin())).collect();
     let assignment = &ex.assignment;
     let items: Vec<serde_json::Value> = ex
         .primitives
         .iter()
         .map(|e| {
-            let mut v = serde_json::to_value(e).unwrap_or_default();
+            // Primitives are found in the cloud's local frame; the file speaks the input's coordinates.
+            let origin = cloud.origin();
+            let moved = sfcnet::extract::Extracted { primitive: e.primitive.translated(origin), ..e.clone() };
+            let mut v = serde_json::to_value(&moved).unwrap_or_default();
             if let Some(s) = resample {
-                v["samples"] = serde_json::json!(e.primitive.sample(s));
+                v["samples"] = serde_json::json!(moved.primitive.sample(s));
             }
             v
         })
@@ -83,7 +87,7 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     let text = serde_json::to_string_pretty(&doc).map_err(|e| e.to_string())?;
     std::fs::write(&a.output, text).map_err(|e| format!("{}: {e}", a.output.display()))?;
     if let Some(obj) = &a.obj {
-        std::fs::write(obj, to_obj(&prims)).map_err(|e| format!("{}: {e}", obj.display()))?;
+        std::fs::write(obj, to_obj(&world_prims)).map_err(|e| format!("{}: {e}", obj.display()))?;
     }
     if let (Some(path), Some(s)) = (&a.resampled, resample) {
         let mut out: Vec<[f32; 3]> =
@@ -91,7 +95,8 @@ pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
         for p in &prims {
             out.extend(p.sample(s).into_iter().map(|q| q.map(|c| c as f32)));
         }
-        let c = PointCloud::try_new(out).map_err(|e| e.to_string())?;
+        let mut c = PointCloud::try_new(out).map_err(|e| e.to_string())?;
+        c.set_frame_of(&cloud);
         write_cloud(path, &c, None, WriteOptions::default()).map_err(|e| e.to_string())?;
     }
     if !quiet {

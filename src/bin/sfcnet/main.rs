@@ -27,7 +27,7 @@ use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
     name = "sfcnet",
     version,
     about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.",
-    long_about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.\n\nEvery point gets a sharp/smooth label and a sharpness score; sharp points get a displacement that moves them onto their crease. Reads PLY, PCD, XYZ and OBJ; writes PLY, PCD and XYZ.\n\nStart with:  sfcnet detect examples/data/part.ply -o part_features.ply"
+    long_about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.\n\nEvery point gets a sharp/smooth label and a sharpness score; sharp points get a displacement that moves them onto their crease. Reads PLY, PCD, XYZ, OBJ, LAS/LAZ and E57; writes PLY, PCD, XYZ and LAS/LAZ, large coordinates exact.\n\nStart with:  sfcnet detect examples/data/part.ply -o part_features.ply"
 )]
 struct Cli {
     /// Print nothing but errors; no progress bars.
@@ -181,6 +181,8 @@ enum FormatArg {
     Pcd,
     Xyz,
     Obj,
+    Las,
+    E57,
 }
 
 impl From<FormatArg> for Format {
@@ -190,6 +192,8 @@ impl From<FormatArg> for Format {
             FormatArg::Pcd => Format::Pcd,
             FormatArg::Xyz => Format::Xyz,
             FormatArg::Obj => Format::Obj,
+            FormatArg::Las => Format::Las,
+            FormatArg::E57 => Format::E57,
         }
     }
 }
@@ -219,9 +223,10 @@ enum Command {
     /// sharp (0/1), sharpness (0..1), dx dy dz (displacement onto the crease, input units) and
     /// red green blue (sharp red, others grey), so it opens coloured in MeshLab or CloudCompare.
     Detect {
-        /// Input cloud (.ply .pcd .xyz .txt .obj).
+        /// Input cloud (.ply .pcd .xyz .txt .obj .las .laz .e57).
         input: PathBuf,
-        /// Output cloud (.ply recommended; .pcd keeps an organised input's grid).
+        /// Output cloud (.ply recommended; .pcd keeps an organised input's grid; .las/.laz keep
+        /// a LAS input's grid and fields, the results as extra bytes).
         #[arg(short, long)]
         output: PathBuf,
         #[command(flatten)]
@@ -238,6 +243,9 @@ enum Command {
         /// Write text (PLY/PCD ascii) instead of binary.
         #[arg(long)]
         ascii: bool,
+        /// LAS/LAZ output: give sharp points this classification code (others keep theirs).
+        #[arg(long, value_name = "CODE")]
+        classify_sharp: Option<u8>,
     },
     /// Print a cloud's size, bounds, attributes and format.
     Info {
@@ -306,14 +314,24 @@ fn run(cli: Cli) -> Result<(), String> {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("--threads: {e}"))?;
     }
     match cli.command {
-        Command::Detect { input, output, detection, consolidated, input_format, output_format, ascii } => {
+        Command::Detect {
+            input,
+            output,
+            detection,
+            consolidated,
+            input_format,
+            output_format,
+            ascii,
+            classify_sharp,
+        } => {
             let cloud = read_cloud(&input, input_format.map(Into::into)).map_err(|e| e.to_string())?;
             let detector = detection.detector()?;
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);
             let features =
                 detect_cloud(cloud.positions(), detector.as_ref()).map_err(|e| format!("{}: {e}", input.display()))?;
             spin.finish_and_clear();
-            let opts = WriteOptions { ascii, big_endian: false };
+            let las = sfcnet::io::LasWriteOptions { classify_sharp, ..Default::default() };
+            let opts = WriteOptions { ascii, big_endian: false, las };
             let out_fmt = output_format.map(Into::into);
             let annotated = sfcnet::output::annotate(&cloud, &features).map_err(|e| e.to_string())?;
             write_cloud(&output, &annotated, out_fmt, opts).map_err(|e| e.to_string())?;
@@ -335,12 +353,38 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Info { input, input_format } => {
             let fmt = input_format.map(Format::from).or_else(|| Format::from_path(&input));
-            let cloud = read_cloud(&input, fmt).map_err(|e| e.to_string())?;
+            let (cloud, scans) = if fmt == Some(Format::E57) {
+                let (c, r) = sfcnet::io::read_e57(&input, None).map_err(|e| e.to_string())?;
+                (c, Some(r))
+            } else {
+                (read_cloud(&input, fmt).map_err(|e| e.to_string())?, None)
+            };
             let (lo, hi) = cloud.bounds().ok_or("empty cloud")?;
+            let o = cloud.origin();
+            let show = |p: [f32; 3]| -> String {
+                let t: Vec<String> = (0..3).map(|a| sfcnet::cloud::format_coordinate(o[a], p[a])).collect();
+                t.join(" ")
+            };
             println!("file:       {}", input.display());
             println!("format:     {}", fmt.map_or("?", Format::name));
             println!("points:     {}", cloud.len());
-            println!("bounds:     min [{} {} {}]  max [{} {} {}]", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+            println!("bounds:     min [{}]  max [{}]", show(lo), show(hi));
+            if cloud.has_origin() {
+                println!("origin:     [{} {} {}] (positions are held relative to it in f32)", o[0], o[1], o[2]);
+            }
+            if let Some(q) = cloud.quantization() {
+                println!("las grid:   scale {:?} offset {:?}", q.scale, q.offset);
+            }
+            for s in scans.iter().flat_map(|r| &r.scans) {
+                println!(
+                    "scan {}:     {} ({} of {} records valid, {} invalid skipped)",
+                    s.index,
+                    s.name.as_deref().unwrap_or("unnamed"),
+                    s.points,
+                    s.records,
+                    s.invalid
+                );
+            }
             println!("normals:    {}", if cloud.normals().is_some() { "yes" } else { "no" });
             if let Some(g) = cloud.grid() {
                 println!("organised:  {} x {} ({} invalid points skipped)", g.width, g.height, g.skipped());
