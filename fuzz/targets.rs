@@ -33,7 +33,47 @@ pub const TARGETS: &[(&str, Body)] = &[
     ("pipeline_json", pipeline_json),
     ("c_abi", c_abi_bytes),
     ("detect", detect_bytes),
+    ("las", las),
+    ("e57", e57),
 ];
+
+/// Runs `f` on `data` written to a file named `name` in this thread's scratch folder (the LAS
+/// and E57 readers take paths).
+fn with_file(name: &str, data: &[u8], f: impl FnOnce(&Path)) {
+    let dir =
+        std::env::temp_dir().join(format!("sfcnet-fuzz-{}-{:?}", std::process::id(), std::thread::current().id()));
+    std::fs::create_dir_all(&dir).expect("scratch folder");
+    let path = dir.join(name);
+    std::fs::write(&path, data).expect("scratch file");
+    f(&path);
+}
+
+/// LAS/LAZ: a file that reads has finite positions, and writing it back with its own grid
+/// gives the same coordinates.
+pub fn las(data: &[u8]) {
+    with_file("in.las", data, |p| {
+        let Ok(c) = sfcnet::io::read_las(p) else { return };
+        assert!(c.positions().iter().flatten().all(|v| v.is_finite()), "non-finite position");
+        if c.is_empty() {
+            return;
+        }
+        let out = p.with_file_name("out.las");
+        if sfcnet::io::write_las(&out, &c, &Default::default()).is_ok() {
+            let again = sfcnet::io::read_las(&out).expect("sfcnet's own LAS reads back");
+            assert_eq!(again.len(), c.len(), "points lost through a write and a read");
+        }
+    });
+}
+
+/// E57: a file that reads has finite positions and one report entry per scan.
+pub fn e57(data: &[u8]) {
+    with_file("in.e57", data, |p| {
+        if let Ok((c, report)) = sfcnet::io::read_e57(p, None) {
+            assert!(c.positions().iter().flatten().all(|v| v.is_finite()), "non-finite position");
+            assert_eq!(report.scans.iter().map(|s| s.points).sum::<usize>(), c.len(), "report disagrees");
+        }
+    });
+}
 
 /// Positions of a parsed cloud survive a write in `write` and a second parse.
 fn round_trip(c: &PointCloud, write: impl Fn(&PointCloud) -> Vec<u8>, parse: impl Fn(&[u8]) -> PointCloud) {

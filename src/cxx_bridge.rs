@@ -131,6 +131,11 @@ mod bridge {
         /// 1 for sharp, 0 for smooth, one per point.
         fn sharp(self: &Handoff) -> &[u8];
 
+        /// Reads the cloud in `input` (PLY, PCD, XYZ, OBJ, LAS/LAZ, E57), detects and writes the
+        /// annotated cloud to `output` (format by extension), as `sfcnet detect` does; returns the
+        /// number of sharp points.
+        fn detect_file(input: &str, output: &str, config: &Config) -> Result<usize>;
+
         /// The library version.
         fn version() -> &'static str;
     }
@@ -236,14 +241,25 @@ struct Detected {
     features: Features,
 }
 
+/// The configured detector, with errors named as the bridge's options.
+fn detector_of(c: &Config) -> Result<Box<dyn crate::detect::Detector>, String> {
+    config_of(c)?.build().map_err(|e| match e {
+        ConfigError::Invalid { name, reason } => format!("config.{name}: {reason}"),
+        ConfigError::Model(_) => e.to_string(),
+    })
+}
+
+fn detect_file(input: &str, output: &str, config: &Config) -> Result<usize, String> {
+    let det = detector_of(config)?;
+    crate::output::detect_file(input.as_ref(), output.as_ref(), det.as_ref(), Default::default())
+        .map_err(|e| e.to_string())
+}
+
 /// Checks the input and runs the configured detector on its finite points.
 fn detected(xyz: &[f32], c: &Config) -> Result<Detected, String> {
     let (all, finite) = points_of(xyz, c)?;
     let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
-    let det = config_of(c)?.build().map_err(|e| match e {
-        ConfigError::Invalid { name, reason } => format!("config.{name}: {reason}"),
-        ConfigError::Model(_) => e.to_string(),
-    })?;
+    let det = detector_of(c)?;
     let features = detect_cloud(&pts, det.as_ref()).map_err(|e| e.to_string())?;
     Ok(Detected { all, finite, features })
 }

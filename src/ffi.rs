@@ -45,6 +45,8 @@ pub enum sfcnet_status {
     SFCNET_ERROR_MODEL = 6,
     /// The reconstruction hand-off failed.
     SFCNET_ERROR_HANDOFF = 7,
+    /// A file could not be read or written (the message names the file and the place).
+    SFCNET_ERROR_IO = 8,
 }
 
 /// The version of the C ABI: the layout of `sfcnet_params` and the set of functions. A
@@ -262,24 +264,8 @@ unsafe fn read_input(
     if n.checked_mul(stride_bytes).is_none() {
         return fail(SFCNET_ERROR_INVALID_ARGUMENT, "n × stride_bytes overflows");
     }
-    let p = if params.is_null() {
-        return fail(SFCNET_ERROR_NULL_POINTER, "params is NULL: fill a sfcnet_params with sfcnet_params_default");
-    } else {
-        // The size comes first in every layout, so reading it is within any caller's struct.
-        // SAFETY: checked non-NULL; the caller guarantees at least the leading size field.
-        let size = unsafe { params.cast::<usize>().read_unaligned() };
-        let want = std::mem::size_of::<sfcnet_params>();
-        if size != want {
-            return fail(
-                SFCNET_ERROR_INVALID_ARGUMENT,
-                format!(
-                    "params.struct_size is {size}, but this library's sfcnet_params has {want} bytes (ABI version {SFCNET_ABI_VERSION}): fill params with sfcnet_params_default from the header of this version"
-                ),
-            );
-        }
-        // SAFETY: checked non-NULL and of this layout; the caller guarantees validity.
-        unsafe { params.read_unaligned() }
-    };
+    // SAFETY: per this function's contract.
+    let p = unsafe { read_params(params)? };
     // SAFETY: the caller guarantees the byte range.
     let all = unsafe { read_points(xyz, n, stride_bytes) };
     let is_finite = |i: &usize| all[*i].iter().all(|c| c.is_finite());
@@ -295,16 +281,60 @@ unsafe fn read_input(
     Ok(Input { all, finite, params: p })
 }
 
+/// Reads a caller's parameters after checking their size.
+///
+/// # Safety
+/// `params` is NULL or points to a `sfcnet_params` of any version's layout.
+unsafe fn read_params(params: *const sfcnet_params) -> Result<sfcnet_params, Failure> {
+    use sfcnet_status::*;
+    if params.is_null() {
+        return fail(SFCNET_ERROR_NULL_POINTER, "params is NULL: fill a sfcnet_params with sfcnet_params_default");
+    }
+    // The size comes first in every layout, so reading it is within any caller's struct.
+    // SAFETY: checked non-NULL; the caller guarantees at least the leading size field.
+    let size = unsafe { params.cast::<usize>().read_unaligned() };
+    let want = std::mem::size_of::<sfcnet_params>();
+    if size != want {
+        return fail(
+            SFCNET_ERROR_INVALID_ARGUMENT,
+            format!(
+                "params.struct_size is {size}, but this library's sfcnet_params has {want} bytes (ABI version {SFCNET_ABI_VERSION}): fill params with sfcnet_params_default from the header of this version"
+            ),
+        );
+    }
+    // SAFETY: checked non-NULL and of this layout; the caller guarantees validity.
+    Ok(unsafe { params.read_unaligned() })
+}
+
+/// Builds the detector of the parameters, with the status of each way that can fail.
+fn detector_of(p: &sfcnet_params) -> Result<Box<dyn crate::detect::Detector>, Failure> {
+    use sfcnet_status::*;
+    config_of(p)?.build().or_else(|e| match e {
+        ConfigError::Invalid { name, reason } => {
+            fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params.{name}: {reason}"))
+        }
+        ConfigError::Model(_) => fail(SFCNET_ERROR_MODEL, e.to_string()),
+    })
+}
+
 impl Input {
     /// The finite points.
     fn points(&self) -> Vec<[f32; 3]> {
         self.finite.iter().map(|&i| self.all[i]).collect()
     }
 
-    /// The library configuration of the parameters.
-    fn config(&self) -> Result<DetectorConfig, Failure> {
-        use sfcnet_status::*;
-        let p = &self.params;
+    /// Runs the chosen detector on the finite points.
+    fn detect(&self) -> Result<Features, Failure> {
+        let detector = detector_of(&self.params)?;
+        detect_cloud(&self.points(), detector.as_ref())
+            .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, e.to_string()))
+    }
+}
+
+/// The library configuration of C parameters.
+fn config_of(p: &sfcnet_params) -> Result<DetectorConfig, Failure> {
+    use sfcnet_status::*;
+    {
         let method = match p.method {
             m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => Method::Classic,
             m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => Method::Learned,
@@ -326,18 +356,6 @@ impl Input {
             ..DetectorConfig::default()
         }
         .with_signed_threshold(p.threshold as f64))
-    }
-
-    /// Runs the chosen detector on the finite points.
-    fn detect(&self) -> Result<Features, Failure> {
-        use sfcnet_status::*;
-        let detector = self.config()?.build().or_else(|e| match e {
-            ConfigError::Invalid { name, reason } => {
-                fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("params.{name}: {reason}"))
-            }
-            ConfigError::Model(_) => fail(SFCNET_ERROR_MODEL, e.to_string()),
-        })?;
-        detect_cloud(&self.points(), detector.as_ref()).or_else(|e| fail(SFCNET_ERROR_DETECTION, e.to_string()))
     }
 }
 
@@ -394,6 +412,61 @@ pub unsafe extern "C" fn sfcnet_detect(
         unsafe { out.write(Box::into_raw(Box::new(r))) };
         Ok(())
     })
+}
+
+/// Reads the cloud in the file `input` (PLY, PCD, XYZ, OBJ, LAS/LAZ or E57, by extension),
+/// detects with `params` and writes the annotated cloud to `output` (format by extension): the
+/// input's attributes, then `sharp`, `sharpness`, `dx`, `dy`, `dz`. Far coordinates stay exact
+/// and a LAS output keeps a LAS input's grid and fields, as `sfcnet detect` does.
+/// `sharp_count` (may be NULL) receives the number of sharp points.
+///
+/// # Safety
+/// `params` as for [`sfcnet_detect`]; `input` and `output` are NUL-terminated UTF-8 paths;
+/// `sharp_count` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_detect_file(
+    params: *const sfcnet_params,
+    input: *const c_char,
+    output: *const c_char,
+    sharp_count: *mut usize,
+) -> sfcnet_status {
+    guard(|| {
+        use sfcnet_status::*;
+        // SAFETY: per this function's contract.
+        let p = unsafe { read_params(params)? };
+        // SAFETY: per this function's contract.
+        let (input, output) = unsafe { (path_arg(input, "input")?, path_arg(output, "output")?) };
+        let detector = detector_of(&p)?;
+        let count = crate::output::detect_file(&input, &output, detector.as_ref(), Default::default()).or_else(
+            |e| match e {
+                crate::output::DetectFileError::Io(_) => fail(SFCNET_ERROR_IO, e.to_string()),
+                _ => fail(SFCNET_ERROR_DETECTION, e.to_string()),
+            },
+        )?;
+        if !sharp_count.is_null() {
+            // SAFETY: checked non-NULL; the caller guarantees it is writable.
+            unsafe { sharp_count.write(count) };
+        }
+        Ok(())
+    })
+}
+
+/// A path argument: non-NULL, UTF-8.
+///
+/// # Safety
+/// `s` is NULL or a NUL-terminated string.
+unsafe fn path_arg(s: *const c_char, what: &str) -> Result<std::path::PathBuf, Failure> {
+    use sfcnet_status::*;
+    if s.is_null() {
+        return fail(SFCNET_ERROR_NULL_POINTER, format!("{what} is NULL"));
+    }
+    // SAFETY: checked non-NULL; the caller guarantees NUL termination.
+    let c = unsafe { std::ffi::CStr::from_ptr(s) };
+    match c.to_str() {
+        Ok(t) if !t.is_empty() => Ok(std::path::PathBuf::from(t)),
+        Ok(_) => fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("{what} is an empty path")),
+        Err(_) => fail(SFCNET_ERROR_INVALID_ARGUMENT, format!("{what} is not UTF-8")),
+    }
 }
 
 /// Kinds of extracted primitives.

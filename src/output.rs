@@ -53,3 +53,40 @@ pub fn annotate_consolidated(input: &PointCloud, features: &Features) -> Result<
     out.set_positions(features.consolidated.clone())?;
     Ok(out)
 }
+
+/// Errors of [`detect_file`].
+#[derive(Debug, thiserror::Error)]
+pub enum DetectFileError {
+    /// Reading or writing a file failed (the message names it).
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
+    /// The detector failed on the cloud.
+    #[error("{path}: {reason}")]
+    Detection {
+        /// The input file.
+        path: std::path::PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// The annotated cloud would be inconsistent.
+    #[error(transparent)]
+    Cloud(#[from] CloudError),
+}
+
+/// Reads `input`, detects with `detector` and writes the annotated cloud to `output` (formats
+/// by extension), as `sfcnet detect` does; returns the number of sharp points.
+///
+/// # Errors
+/// [`DetectFileError`]: the file and place of an I/O problem, or the detector's failure.
+pub fn detect_file(
+    input: &std::path::Path,
+    output: &std::path::Path,
+    detector: &dyn crate::detect::Detector,
+    options: crate::io::WriteOptions,
+) -> Result<usize, DetectFileError> {
+    let cloud = crate::io::read_cloud(input, None)?;
+    let f = crate::detect::detect_cloud(cloud.positions(), detector)
+        .map_err(|e| DetectFileError::Detection { path: input.to_path_buf(), reason: e.to_string() })?;
+    crate::io::write_cloud(output, &annotate(&cloud, &f)?, None, options)?;
+    Ok(f.detection.sharp_count())
+}

@@ -73,24 +73,26 @@ fn far_and_tiny_clouds_keep_their_coordinates_in_every_format() {
 fn detection_does_not_change_when_the_cloud_moves_to_utm_coordinates() {
     let d = tempfile::tempdir().unwrap();
     let near = box_points(10_000, [0.0; 3], 20.0, 11);
-    let far: Vec<[f64; 3]> = near.iter().map(|p| [p[0] + 512_345.0, p[1] + 5_123_456.0, p[2] + 250.0]).collect();
-    let mut labels = Vec::new();
-    for (tag, pts) in [("near", &near), ("far", &far)] {
+    let labels = |tag: &str, shift: [f64; 3]| -> Vec<f64> {
+        let pts: Vec<[f64; 3]> = near.iter().map(|p| std::array::from_fn(|a| p[a] + shift[a])).collect();
         let input = d.path().join(format!("{tag}.ply"));
-        let cloud = PointCloud::from_world(pts, None).unwrap();
-        write_cloud(&input, &cloud, None, WriteOptions::default()).unwrap();
+        write_cloud(&input, &PointCloud::from_world(&pts, None).unwrap(), None, WriteOptions::default()).unwrap();
         let out = d.path().join(format!("{tag}_out.las"));
-        let st =
-            Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(["-q", "detect"]).arg(&input).arg("-o").arg(&out).status();
+        let st = Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(["-q", "detect"]).arg(&input).arg("-o").arg(&out).status();
         assert!(st.unwrap().success());
-        let c = read_cloud(&out, None).unwrap();
-        labels.push(c.attribute("sharp").unwrap().to_f64());
-    }
-    let differ = labels[0].iter().zip(&labels[1]).filter(|(a, b)| a != b).count();
-    let sharp = labels[0].iter().filter(|&&v| v != 0.0).count();
+        read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
+    };
+    let base = labels("near", [0.0; 3]);
+    let sharp = base.iter().filter(|&&v| v != 0.0).count();
     assert!(sharp > 200, "{sharp} sharp points on a box");
-    // The local frames differ by a sub-millimetre rounding, so a label on the threshold may flip.
-    assert!(differ <= labels[0].len() / 500, "{differ} of {} labels changed by the translation", labels[0].len());
+    // A shift onto the origin's grid (tens of metres here) leaves the local frame as it was:
+    // the very same labels.
+    assert_eq!(labels("aligned", [512_340.0, 5_123_450.0, 250.0]), base);
+    // Any other shift moves the local positions by f32 roundings (10⁻⁶ of the extent), so a
+    // label on the threshold may flip.
+    let moved = labels("far", [512_345.678, 5_123_456.789, 250.5]);
+    let differ = base.iter().zip(&moved).filter(|(a, b)| a != b).count();
+    assert!(differ * 200 <= base.len(), "{differ} of {} labels changed by the translation", base.len());
 }
 
 /// A LAS 1.2 point format 1 file written here by the specification (227-byte header, 28-byte

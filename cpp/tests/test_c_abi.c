@@ -294,6 +294,27 @@ int main(void) {
         sfcnet_result_free(l2);
       }
       lp.refine = 1;
+      /* The same box through files: written as XYZ text (%.9g names every float exactly),
+         detected to LAS by sfcnet_detect_file; the same sharp count as from the array. */
+      FILE *fx = fopen("test_c_abi_box.xyz", "w");
+      CHECK(fx != NULL);
+      if (fx) {
+        for (size_t i = 0; i < M; i++) fprintf(fx, "%.9g %.9g %.9g\n", box[3 * i], box[3 * i + 1], box[3 * i + 2]);
+        fclose(fx);
+        size_t count = 0;
+        CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "test_c_abi_box.las", &count) == SFCNET_OK);
+        CHECK(count == sfcnet_result_sharp_count(lr));
+        FILE *fl = fopen("test_c_abi_box.las", "rb");
+        char sig[4] = {0};
+        CHECK(fl != NULL && fread(sig, 1, 4, fl) == 4 && memcmp(sig, "LASF", 4) == 0);
+        if (fl) fclose(fl);
+        CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "test_c_abi_box.ply", NULL) == SFCNET_OK);
+      }
+      CHECK(sfcnet_detect_file(&lp, "no_such_cloud.las", "x.ply", NULL) == SFCNET_ERROR_IO);
+      CHECK(strstr(sfcnet_last_error(), "no_such_cloud.las") != NULL);
+      CHECK(sfcnet_detect_file(&lp, NULL, "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
+      CHECK(sfcnet_detect_file(NULL, "test_c_abi_box.xyz", "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
+      CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "x.e57", NULL) == SFCNET_ERROR_IO);
       sfcnet_result_free(lr);
     }
     lp.threshold = 1.5f;

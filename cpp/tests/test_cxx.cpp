@@ -155,6 +155,22 @@ int main() {
     thrown = std::string(e.what()).find("nonexistent") != std::string::npos;
   }
   CHECK(thrown);
+  // Files: the cube as XYZ text (%.9g names every float exactly) detected to LAS gives the
+  // array's sharp count; a missing file is an error naming it.
+  if (std::FILE* f = std::fopen("test_cxx_cube.xyz", "w")) {
+    for (std::size_t i = 0; i < xyz.size(); i += 3) std::fprintf(f, "%.9g %.9g %.9g\n", xyz[i], xyz[i + 1], xyz[i + 2]);
+    std::fclose(f);
+    CHECK(sfcnet::rs::detect_file("test_cxx_cube.xyz", "test_cxx_cube.laz", classic) == d->sharp_count());
+  } else {
+    CHECK(false);
+  }
+  thrown = false;
+  try {
+    sfcnet::rs::detect_file("no_such_cloud.e57", "out.ply", def);
+  } catch (const rust::Error& e) {
+    thrown = std::string(e.what()).find("no_such_cloud.e57") != std::string::npos;
+  }
+  CHECK(thrown);
   if (failures) return 1;
   std::printf("test_cxx: all checks passed\n");
   return 0;

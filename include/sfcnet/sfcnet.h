@@ -51,6 +51,10 @@ typedef enum sfcnet_status {
    The reconstruction hand-off failed.
    */
   SFCNET_ERROR_HANDOFF = 7,
+  /*
+   A file could not be read or written (the message names the file and the place).
+   */
+  SFCNET_ERROR_IO = 8,
 } sfcnet_status;
 
 /*
@@ -258,6 +262,22 @@ enum sfcnet_status sfcnet_detect(const struct sfcnet_params *params,
                                  size_t n,
                                  size_t stride_bytes,
                                  struct sfcnet_result **out);
+
+/*
+ Reads the cloud in the file `input` (PLY, PCD, XYZ, OBJ, LAS/LAZ or E57, by extension),
+ detects with `params` and writes the annotated cloud to `output` (format by extension): the
+ input's attributes, then `sharp`, `sharpness`, `dx`, `dy`, `dz`. Far coordinates stay exact
+ and a LAS output keeps a LAS input's grid and fields, as `sfcnet detect` does.
+ `sharp_count` (may be NULL) receives the number of sharp points.
+
+ # Safety
+ `params` as for [`sfcnet_detect`]; `input` and `output` are NUL-terminated UTF-8 paths;
+ `sharp_count` is NULL or writable.
+ */
+enum sfcnet_status sfcnet_detect_file(const struct sfcnet_params *params,
+                                      const char *input,
+                                      const char *output,
+                                      size_t *sharp_count);
 
 /*
  Detects, consolidates and extracts line segments and circles/arcs (RANSAC, default

@@ -246,6 +246,9 @@ enum Command {
         /// LAS/LAZ output: give sharp points this classification code (others keep theirs).
         #[arg(long, value_name = "CODE")]
         classify_sharp: Option<u8>,
+        /// E57 input: read only this scan (0-based; default: every scan, each with its pose).
+        #[arg(long, value_name = "N")]
+        scan: Option<usize>,
     },
     /// Print a cloud's size, bounds, attributes and format.
     Info {
@@ -254,6 +257,9 @@ enum Command {
         /// Input format, when the extension does not tell it.
         #[arg(long, value_enum)]
         input_format: Option<FormatArg>,
+        /// E57 input: read only this scan (0-based).
+        #[arg(long, value_name = "N")]
+        scan: Option<usize>,
     },
     /// Ground-truth data: label points against a model's sharp curves.
     Data {
@@ -309,6 +315,23 @@ enum Command {
     },
 }
 
+/// Reads a cloud; E57 files report their scans, and `scan` picks one of them.
+fn read_input(
+    path: &std::path::Path,
+    format: Option<Format>,
+    scan: Option<usize>,
+) -> Result<(sfcnet::PointCloud, Option<sfcnet::io::E57Report>), String> {
+    let format = format.or_else(|| Format::from_path(path));
+    if format == Some(Format::E57) {
+        let (c, r) = sfcnet::io::read_e57(path, scan).map_err(|e| e.to_string())?;
+        return Ok((c, Some(r)));
+    }
+    if scan.is_some() {
+        return Err(format!("{}: --scan applies to E57 files only", path.display()));
+    }
+    Ok((read_cloud(path, format).map_err(|e| e.to_string())?, None))
+}
+
 fn run(cli: Cli) -> Result<(), String> {
     if let Some(t) = cli.threads {
         rayon::ThreadPoolBuilder::new().num_threads(t).build_global().map_err(|e| format!("--threads: {e}"))?;
@@ -323,8 +346,9 @@ fn run(cli: Cli) -> Result<(), String> {
             output_format,
             ascii,
             classify_sharp,
+            scan,
         } => {
-            let cloud = read_cloud(&input, input_format.map(Into::into)).map_err(|e| e.to_string())?;
+            let cloud = read_input(&input, input_format.map(Into::into), scan)?.0;
             let detector = detection.detector()?;
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);
             let features =
@@ -351,14 +375,9 @@ fn run(cli: Cli) -> Result<(), String> {
             }
             Ok(())
         }
-        Command::Info { input, input_format } => {
+        Command::Info { input, input_format, scan } => {
             let fmt = input_format.map(Format::from).or_else(|| Format::from_path(&input));
-            let (cloud, scans) = if fmt == Some(Format::E57) {
-                let (c, r) = sfcnet::io::read_e57(&input, None).map_err(|e| e.to_string())?;
-                (c, Some(r))
-            } else {
-                (read_cloud(&input, fmt).map_err(|e| e.to_string())?, None)
-            };
+            let (cloud, scans) = read_input(&input, fmt, scan)?;
             let (lo, hi) = cloud.bounds().ok_or("empty cloud")?;
             let o = cloud.origin();
             let show = |p: [f32; 3]| -> String {
