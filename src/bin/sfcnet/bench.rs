@@ -32,7 +32,7 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
 pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>, quiet: bool) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
-    let pb = sfcnet::progress::bar((sizes.len() * 2 + 10) as u64, "bench", quiet);
+    let pb = sfcnet::progress::bar((sizes.len() * 2 + 12) as u64, "bench", quiet);
     let mut rows = Vec::new();
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
@@ -40,12 +40,14 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     // File I/O at the largest size.
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let big = PointCloud::try_new(clouds.last().cloned().unwrap_or_default()).map_err(|e| e.to_string())?;
-    let cases: [(&str, &str, bool); 5] = [
+    let cases: [(&str, &str, bool); 7] = [
         ("ply binary", "c.ply", false),
         ("ply ascii", "a.ply", true),
         ("pcd binary", "c.pcd", false),
         ("pcd ascii", "a.pcd", true),
         ("xyz", "c.xyz", true),
+        ("las 1.4", "c.las", false),
+        ("laz 1.4", "c.laz", false),
     ];
     for (name, file, ascii) in cases {
         let path = dir.path().join(file);
