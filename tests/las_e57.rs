@@ -78,7 +78,8 @@ fn detection_does_not_change_when_the_cloud_moves_to_utm_coordinates() {
         let input = d.path().join(format!("{tag}.ply"));
         write_cloud(&input, &PointCloud::from_world(&pts, None).unwrap(), None, WriteOptions::default()).unwrap();
         let out = d.path().join(format!("{tag}_out.las"));
-        let st = Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(["-q", "detect"]).arg(&input).arg("-o").arg(&out).status();
+        let st =
+            Command::new(env!("CARGO_BIN_EXE_sfcnet")).args(["-q", "detect"]).arg(&input).arg("-o").arg(&out).status();
         assert!(st.unwrap().success());
         read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
     };
