@@ -62,7 +62,10 @@ pub fn rethresholded(meta: &ModelMeta, t: f32) -> Result<ModelMeta, LearnedError
             *history = serde_json::json!([history.clone()]);
         }
         if let Some(a) = history.as_array_mut() {
-            a.push(serde_json::json!({ "replaced": meta.threshold, "by": t }));
+            // As the f32's shortest decimal (0.35, not 0.3499999940395355), the way the
+            // `threshold` field itself is written.
+            let decimal = |x: f32| x.to_string().parse::<f64>().unwrap_or(f64::from(x));
+            a.push(serde_json::json!({ "replaced": decimal(meta.threshold), "by": decimal(t) }));
         }
     }
     Ok(out)
