@@ -302,21 +302,26 @@ impl Quantization {
 
 /// The origin a reader gives a cloud whose file coordinates are `points`.
 ///
-/// The origin stays zero unless casting the coordinates to f32 would move a point by more than
-/// a millionth of the cloud's extent (a point at 5·10⁵ m keeps only ~3 cm as f32). Otherwise it
-/// is the centre of the bounding box, rounded to a power of ten below the extent (or snapped to
-/// `grid`), so the local positions are small and exact to about 10⁻⁷ of the extent. A cloud
-/// without extent (one point, or coincident points) keeps the zero origin.
+/// The origin stays zero when every coordinate is an f32 value already (nothing to keep), or
+/// when casting to f32 would move no point by more than a millionth of the cloud's extent.
+/// Otherwise (a point at 5·10⁵ m keeps only ~3 cm as f32) it is the centre of the bounding box,
+/// rounded to a power of ten below the extent (or snapped to `grid`), so the local positions
+/// are small and exact to about 10⁻⁷ of the extent. A cloud without extent (one point, or
+/// coincident points) keeps the zero origin.
 ///
 /// # Example
 /// ```
-/// let far = [[500_000.25, 4_000_000.5, 10.0], [500_010.75, 4_000_020.0, 12.5]];
+/// let far = [[500_000.1, 4_000_000.2, 10.0], [500_010.7, 4_000_020.3, 12.5]];
 /// let o = sfcnet::cloud::choose_origin(&far, None);
-/// assert_eq!(o, [500_010.0, 4_000_010.0, 10.0]); // the centre, rounded to tens (extent 19.5)
+/// assert_eq!(o, [500_010.0, 4_000_010.0, 10.0]); // the centre, rounded to tens (extent 20.1)
 /// assert_eq!(sfcnet::cloud::choose_origin(&[[0.5, 1.0, 2.0]], None), [0.0; 3]);
 /// ```
 pub fn choose_origin(points: &[[f64; 3]], grid: Option<&Quantization>) -> [f64; 3] {
     let Some(first) = points.first() else { return [0.0; 3] };
+    // Coordinates that are f32 values already (a float PLY or PCD) lose nothing as they are.
+    if points.iter().all(|p| p.iter().all(|&c| f64::from(c as f32) == c)) {
+        return [0.0; 3];
+    }
     let (mut lo, mut hi) = (*first, *first);
     for p in points {
         for a in 0..3 {
@@ -420,10 +425,10 @@ impl PointCloud {
     ///
     /// # Example
     /// ```
-    /// let c = sfcnet::PointCloud::from_world(&[[500_000.5, 0.0, 0.0], [500_001.5, 1.0, 1.0]], None).unwrap();
+    /// let c = sfcnet::PointCloud::from_world(&[[500_000.3, 0.0, 0.0], [500_001.3, 1.0, 1.0]], None).unwrap();
     /// assert_eq!(c.origin(), [500_001.0, 1.0, 1.0]);
-    /// assert_eq!(c.positions()[0], [-0.5, -1.0, -1.0]);
-    /// assert_eq!(c.world(1), [500_001.5, 1.0, 1.0]);
+    /// assert_eq!(c.positions()[0], [-0.7, -1.0, -1.0]);
+    /// assert!((c.world(1)[0] - 500_001.3).abs() < 1e-6);
     /// ```
     ///
     /// # Errors

@@ -73,7 +73,16 @@ fn xyz_round_trip_with_and_without_normals() {
     for normals in [false, true] {
         let c = sample_cloud(normals);
         let back = roundtrip(&d.path().join("c.xyz"), &c, WriteOptions::default());
-        assert_eq!(back.positions(), c.positions());
+        // Text has no type: the shortest decimals of the f32 values are read back as the
+        // decimals they are, in a local frame (z is near 10⁴): within half an f32 step of the
+        // values written plus one of the local positions (the cloud is 7 wide).
+        for i in 0..c.len() {
+            let (w, b) = (c.world(i), back.world(i));
+            for a in 0..3 {
+                let half_step = ((w[a].abs() + 8.0) as f32 * f32::EPSILON) as f64;
+                assert!((w[a] - b[a]).abs() <= half_step + 1e-12, "point {i} axis {a}: {} vs {}", w[a], b[a]);
+            }
+        }
         assert_eq!(back.normals(), c.normals());
         assert!(back.attributes().is_empty());
     }

@@ -280,6 +280,23 @@ fn hostile_las_and_e57_files_are_refused_by_name_and_place() {
             },
             "header",
         ),
+        (
+            "vlr_length.las",
+            {
+                // One VLR whose header claims 60 000 bytes of data that the file does not have.
+                let mut g = good[..227].to_vec();
+                g[100..104].copy_from_slice(&1u32.to_le_bytes());
+                g[96..100].copy_from_slice(&(227u32 + 54).to_le_bytes());
+                let mut vlr = vec![0u8; 54];
+                vlr[2..11].copy_from_slice(b"LASF_Spec");
+                vlr[18..20].copy_from_slice(&4u16.to_le_bytes());
+                vlr[20..22].copy_from_slice(&60_000u16.to_le_bytes());
+                g.extend_from_slice(&vlr);
+                g.extend_from_slice(&good[227..]);
+                g
+            },
+            "header",
+        ),
     ];
     for (name, bytes, want) in cases {
         let p = d.path().join(name);

@@ -261,8 +261,8 @@ pipeline:
     assert!(e.contains("p.yaml:4:5") && e.contains("no option `kk`"), "{e}");
     let e = err("pipeline:\n  - in.ply\n  - tag: x\n");
     assert!(e.contains("p.yaml:3:") && e.contains("needs a `type`"), "{e}");
-    let e = err("pipeline:\n  - in.las\n");
-    assert!(e.contains("no readers stage for the extension `.las`"), "{e}");
+    let e = err("pipeline:\n  - in.dxf\n");
+    assert!(e.contains("no readers stage for the extension `.dxf`"), "{e}");
 }
 
 #[test]
