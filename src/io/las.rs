@@ -346,8 +346,11 @@ pub fn read_las(path: &Path) -> Result<PointCloud, IoError> {
     let mut cols = Columns::new(&format, &extra);
     let mut batch = PointDataBuilder::new().for_header(&header).build();
     let mut done = 0u64;
+    // A batch's bytes stay under 64 MiB whatever the record length (up to 64 KiB per point).
+    let batch_points = BATCH.min((64 << 20) / u64::from(format.len().max(1))).max(1);
     while done < total {
-        let n = guard(path, &format!("point {done}"), || reader.fill_points(BATCH.min(total - done), &mut batch))?;
+        let n =
+            guard(path, &format!("point {done}"), || reader.fill_points(batch_points.min(total - done), &mut batch))?;
         if n == 0 {
             return Err(malformed(
                 path,
