@@ -306,8 +306,9 @@ impl Quantization {
 /// when casting to f32 would move no point by more than a millionth of the cloud's extent.
 /// Otherwise (a point at 5·10⁵ m keeps only ~3 cm as f32) it is the centre of the bounding box,
 /// rounded to a power of ten below the extent (or snapped to `grid`), so the local positions
-/// are small and exact to about 10⁻⁷ of the extent. A cloud without extent (one point, or
-/// coincident points) keeps the zero origin.
+/// are small and exact to about 10⁻⁷ of the extent. With a `grid`, f32 must also hold every
+/// point to a quarter grid step. A cloud without extent (one point, or coincident points) and
+/// without a grid keeps the zero origin.
 ///
 /// # Example
 /// ```
@@ -337,9 +338,19 @@ pub fn choose_origin(points: &[[f64; 3]], grid: Option<&Quantization>) -> [f64; 
 pub fn origin_for_bounds(lo: [f64; 3], hi: [f64; 3], grid: Option<&Quantization>) -> [f64; 3] {
     let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max);
     let far = (0..3).map(|a| lo[a].abs().max(hi[a].abs())).fold(0.0f64, f64::max);
+    if !(extent.is_finite() && far.is_finite()) {
+        return [0.0; 3];
+    }
+    let tolerance = match grid {
+        // On an integer grid f32 must also hold every point to a quarter step, so that a writer
+        // with the same grid gives the same integers back.
+        Some(g) => (extent * 1e-6).min(g.scale.iter().copied().fold(f64::INFINITY, f64::min) / 4.0),
+        // A lone point (or coincident ones) has no extent to be precise about.
+        None if extent == 0.0 => return [0.0; 3],
+        None => extent * 1e-6,
+    };
     // f32 rounding moves a coordinate c by up to |c|·2⁻²⁴.
-    // A lone point (or coincident ones) has no extent to be precise about.
-    if !(extent.is_finite() && far.is_finite()) || extent == 0.0 || far * 2f64.powi(-24) <= extent * 1e-6 {
+    if far * 2f64.powi(-24) <= tolerance {
         return [0.0; 3];
     }
     std::array::from_fn(|a| {

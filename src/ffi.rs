@@ -333,30 +333,27 @@ impl Input {
 
 /// The library configuration of C parameters.
 fn config_of(p: &sfcnet_params) -> Result<DetectorConfig, Failure> {
-    use sfcnet_status::*;
-    {
-        let method = match p.method {
-            m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => Method::Classic,
-            m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => Method::Learned,
-            m => {
-                return fail(
-                    SFCNET_ERROR_INVALID_ARGUMENT,
-                    format!("unknown method {m} (known: 0 = classic, 1 = learned)"),
-                );
-            }
-        };
-        Ok(DetectorConfig {
-            method,
-            k: p.k as usize,
-            passes: p.passes as usize,
-            thinning: Thinning::from_signed(p.thin),
-            refine: p.refine != 0,
-            adaptive_floor: p.adaptive_floor,
-            adaptive_spread: p.adaptive_spread,
-            ..DetectorConfig::default()
+    let method = match p.method {
+        m if m == sfcnet_method::SFCNET_METHOD_CLASSIC as u32 => Method::Classic,
+        m if m == sfcnet_method::SFCNET_METHOD_LEARNED as u32 => Method::Learned,
+        m => {
+            return fail(
+                sfcnet_status::SFCNET_ERROR_INVALID_ARGUMENT,
+                format!("unknown method {m} (known: 0 = classic, 1 = learned)"),
+            );
         }
-        .with_signed_threshold(p.threshold as f64))
+    };
+    Ok(DetectorConfig {
+        method,
+        k: p.k as usize,
+        passes: p.passes as usize,
+        thinning: Thinning::from_signed(p.thin),
+        refine: p.refine != 0,
+        adaptive_floor: p.adaptive_floor,
+        adaptive_spread: p.adaptive_spread,
+        ..DetectorConfig::default()
     }
+    .with_signed_threshold(p.threshold as f64))
 }
 
 /// Writes NULL to a required out-pointer, or fails when it is NULL itself.

@@ -853,14 +853,8 @@ fn err(e: impl std::fmt::Display) -> String {
 }
 
 fn run_read(a: &Args, _: &PointCloud) -> Result<PointCloud, String> {
-    let path = std::path::Path::new(a.path("filename")?);
-    match usize::try_from(a.int("scan")?) {
-        Ok(scan) if crate::io::Format::from_path(path) == Some(crate::io::Format::E57) => {
-            crate::io::read_e57(path, Some(scan)).map(|(c, _)| c).map_err(err)
-        }
-        Ok(_) => Err("`scan` applies to E57 files only".into()),
-        Err(_) => crate::io::read_cloud(path, None).map_err(err),
-    }
+    let scan = usize::try_from(a.int("scan")?).ok();
+    crate::io::read_cloud_scan(std::path::Path::new(a.path("filename")?), None, scan).map(|(c, _)| c).map_err(err)
 }
 
 fn run_write(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {

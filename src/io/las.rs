@@ -440,13 +440,7 @@ fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, 
     let world = |a: usize, n: f64| grid.offset[a] + grid.scale[a] * n;
     let lo_w: [f64; 3] = std::array::from_fn(|a| world(a, lo[a] as f64));
     let hi_w: [f64; 3] = std::array::from_fn(|a| world(a, hi[a] as f64));
-    // A far cloud is moved to its centre; a near one stays put when f32 holds it to a quarter step.
-    let far = (0..3).map(|a| lo_w[a].abs().max(hi_w[a].abs())).fold(0.0f64, f64::max);
-    let step = grid.scale.iter().copied().fold(f64::INFINITY, f64::min);
-    let mut origin = crate::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid));
-    if origin == [0.0; 3] && far * 2f64.powi(-24) > step / 4.0 {
-        origin = std::array::from_fn(|a| grid.snap(a, 0.5 * (lo_w[a] + hi_w[a])));
-    }
+    let origin = crate::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid));
     let local = ints.iter().map(|p| std::array::from_fn(|a| (world(a, p[a] as f64) - origin[a]) as f32)).collect();
     let mut cloud = PointCloud::try_new(local)?;
     cloud.set_origin(origin)?;

@@ -190,6 +190,29 @@ pub fn read_cloud(path: &Path, format: Option<Format>) -> Result<PointCloud, IoE
     Ok(cloud)
 }
 
+/// [`read_cloud`], with the E57 scan to read (`None`: every scan) and, for E57, the per-scan
+/// report.
+///
+/// # Errors
+/// As [`read_cloud`]; a `scan` for a file that is not E57.
+pub fn read_cloud_scan(
+    path: &Path,
+    format: Option<Format>,
+    scan: Option<usize>,
+) -> Result<(PointCloud, Option<E57Report>), IoError> {
+    if resolve_format(path, format)? == Format::E57 {
+        let (c, r) = read_e57(path, scan)?;
+        return Ok((c, Some(r)));
+    }
+    if scan.is_some() {
+        return Err(IoError::Format {
+            path: path.to_path_buf(),
+            reason: "a scan index applies to E57 files only".into(),
+        });
+    }
+    Ok((read_cloud(path, format)?, None))
+}
+
 /// Options for [`write_cloud`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WriteOptions {

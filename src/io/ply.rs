@@ -388,18 +388,13 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
     head.push_str("end_header\n");
     let mut out = head.into_bytes();
     let normals = cloud.normals();
-    let row_floats = |i: usize| {
-        let p = if wide { [0.0; 3] } else { cloud.positions()[i] };
-        let n = normals.map(|n| n[i]);
-        let xyz = (!wide).then_some(p).into_iter().flatten();
-        xyz.chain(n.into_iter().flatten())
-    };
+    let normal = |i: usize| normals.map(|n| n[i]).into_iter().flatten();
     match encoding {
         PlyEncoding::Ascii => {
             for i in 0..cloud.len() {
-                let mut fields: Vec<String> =
-                    if wide { crate::cloud::format_world(cloud, i).into_iter().collect() } else { Vec::new() };
-                fields.extend(row_floats(i).map(crate::cloud::format_f32));
+                // The file coordinates: the f32 positions themselves when there is no origin.
+                let mut fields: Vec<String> = crate::cloud::format_world(cloud, i).into_iter().collect();
+                fields.extend(normal(i).map(crate::cloud::format_f32));
                 fields.extend(cloud.attributes().iter().map(|a| a.scalar().format_le(a.bytes(i))));
                 out.extend_from_slice(fields.join(" ").as_bytes());
                 out.push(b'\n');
@@ -412,8 +407,12 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
                     for v in cloud.world(i) {
                         out.extend_from_slice(&if be { v.to_be_bytes() } else { v.to_le_bytes() });
                     }
+                } else {
+                    for v in cloud.positions()[i] {
+                        out.extend_from_slice(&if be { v.to_be_bytes() } else { v.to_le_bytes() });
+                    }
                 }
-                for v in row_floats(i) {
+                for v in normal(i) {
                     out.extend_from_slice(&if be { v.to_be_bytes() } else { v.to_le_bytes() });
                 }
                 for a in cloud.attributes() {

@@ -57,13 +57,12 @@ pub fn parse_xyz(bytes: &[u8]) -> Result<PointCloud, ParseError> {
         }
     }
     let origin = crate::cloud::choose_origin(&world, None);
-    let mut cloud = if origin == [0.0; 3] {
-        PointCloud::try_new(positions).map_err(cloud_error)?
-    } else {
-        drop(positions);
-        PointCloud::from_world(&world, None).map_err(cloud_error)?
-    };
+    if origin != [0.0; 3] {
+        positions = world.iter().map(|p| std::array::from_fn(|a| (p[a] - origin[a]) as f32)).collect();
+    }
     drop(world);
+    let mut cloud = PointCloud::try_new(positions).map_err(cloud_error)?;
+    cloud.set_origin(origin).map_err(cloud_error)?;
     if columns == Some(6) {
         cloud.set_normals(Some(normals)).map_err(cloud_error)?;
     }

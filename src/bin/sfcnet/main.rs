@@ -20,7 +20,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand, ValueEnum};
 use sfcnet::detect::{Detector, DetectorConfig, ModelSource, Thinning, detect_cloud};
-use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
+use sfcnet::io::{Format, WriteOptions, write_cloud};
 
 #[derive(Parser)]
 #[command(
@@ -321,15 +321,7 @@ fn read_input(
     format: Option<Format>,
     scan: Option<usize>,
 ) -> Result<(sfcnet::PointCloud, Option<sfcnet::io::E57Report>), String> {
-    let format = format.or_else(|| Format::from_path(path));
-    if format == Some(Format::E57) {
-        let (c, r) = sfcnet::io::read_e57(path, scan).map_err(|e| e.to_string())?;
-        return Ok((c, Some(r)));
-    }
-    if scan.is_some() {
-        return Err(format!("{}: --scan applies to E57 files only", path.display()));
-    }
-    Ok((read_cloud(path, format).map_err(|e| e.to_string())?, None))
+    sfcnet::io::read_cloud_scan(path, format, scan).map_err(|e| e.to_string())
 }
 
 fn run(cli: Cli) -> Result<(), String> {
