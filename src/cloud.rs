@@ -222,6 +222,12 @@ impl Attribute {
         Attribute { name: name.into(), scalar: Scalar::F32, data }
     }
 
+    /// Builds an i32 attribute.
+    pub fn from_i32(name: impl Into<String>, values: &[i32]) -> Self {
+        let data = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        Attribute { name: name.into(), scalar: Scalar::I32, data }
+    }
+
     /// Builds a u8 attribute.
     pub fn from_u8(name: impl Into<String>, values: Vec<u8>) -> Self {
         Attribute { name: name.into(), scalar: Scalar::U8, data: values }

@@ -15,6 +15,7 @@ use serde::Serialize;
 
 use crate::abc::{AbcError, GroundTruth, load};
 use crate::detect::{DetectError, Detector, detect_cloud};
+use crate::graph::score::GraphScore;
 use crate::metrics::{CHAMFER_SPACING, LabelMetrics, chamfer, curve_samples, label_metrics, mean, ptf};
 use crate::oracle::{CurveIndex, DEFAULT_DMAX, DEFAULT_NOISE, INDEX_SPACING, Labels, add_noise, label};
 use crate::sampling::sample_mesh;
@@ -72,6 +73,9 @@ pub struct EvalParams {
     /// When set, also extract primitives and match them to the true curves under this
     /// Hausdorff tolerance (normalised frame), for the first detector.
     pub extract_tolerance: Option<f64>,
+    /// Also build the crease graph of the first detector's consolidated sharp points and score
+    /// it, beside `extract`'s primitives of the same points ([`graph_table`]).
+    pub graph: bool,
     /// Evaluate only the first this many models (in file-name order).
     pub max_models: Option<usize>,
     /// How the clouds are taken from the meshes.
@@ -97,6 +101,7 @@ impl Default for EvalParams {
             d_max: DEFAULT_DMAX,
             seed: 0,
             extract_tolerance: None,
+            graph: false,
             max_models: None,
             sampling: Sampling::Uniform,
         }
@@ -370,6 +375,8 @@ pub struct Report {
     pub rows: Vec<MethodRow>,
     /// With `extract_tolerance`: the primitive table (see [`extraction_table`]).
     pub extraction: Vec<ExtractionRow>,
+    /// With `graph`: the crease-graph table (see [`graph_table`]).
+    pub graph: Vec<GraphRow>,
 }
 
 /// Name of the reference row that keeps true labels without displacement.
@@ -395,6 +402,7 @@ pub fn evaluate(
     }
     let mut per_method: Vec<Vec<ShapeResult>> = vec![Vec::new(); detectors.len() + 2];
     let mut per_source: [Vec<PrimitiveScore>; 4] = Default::default();
+    let mut graph_rows: [(GraphScore, f64); 4] = Default::default();
     let mut unsupported = 0;
     for (i, (obj, yml)) in models.iter().enumerate() {
         let gt = load(obj, yml)?;
@@ -409,6 +417,14 @@ pub fn evaluate(
                 let sc = extraction_scores(&p, &f.detection.sharp, &f.consolidated, tol, params.seed);
                 for (dst, s) in per_source.iter_mut().zip(sc) {
                     dst.push(s);
+                }
+            }
+            if m == 0 && params.graph {
+                for (dst, (s, secs)) in
+                    graph_rows.iter_mut().zip(graph_scores(&p, &f.detection.sharp, &f.consolidated, params.seed))
+                {
+                    dst.0.add(&s);
+                    dst.1 += secs;
                 }
             }
         }
@@ -435,7 +451,96 @@ pub fn evaluate(
         }
         _ => Vec::new(),
     };
-    Ok(Report { params: *params, models: models.len(), unsupported_curves: unsupported, rows, extraction })
+    let graph = match (params.graph, detectors.first()) {
+        (true, Some(d)) => {
+            let sources =
+                [format!("{}: consolidated sharp points", d.name()), "true labels and true displacement".to_string()];
+            let methods = ["sfcnet graph", "sfcnet extract"];
+            graph_rows
+                .iter()
+                .enumerate()
+                .map(|(k, (score, secs))| GraphRow {
+                    source: sources[k / 2].clone(),
+                    method: methods[k % 2].into(),
+                    score: *score,
+                    ms_per_cloud: 1e3 * secs / models.len().max(1) as f64,
+                })
+                .collect()
+        }
+        _ => Vec::new(),
+    };
+    Ok(Report { params: *params, models: models.len(), unsupported_curves: unsupported, rows, extraction, graph })
+}
+
+/// One row of the crease-graph table: counts summed over shapes (micro-averages).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GraphRow {
+    /// Where the points came from.
+    pub source: String,
+    /// `sfcnet graph` or `sfcnet extract`.
+    pub method: String,
+    /// Summed counts.
+    pub score: GraphScore,
+    /// Mean milliseconds per cloud for the curves (beyond detection).
+    pub ms_per_cloud: f64,
+}
+
+/// Graph and primitive scores of one prepared model, for the detection's consolidated sharp
+/// points and for the true labels moved by the true displacement: `[graph, extract]` for each,
+/// with the seconds each took.
+pub fn graph_scores(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], seed: u64) -> [(GraphScore, f64); 4] {
+    use crate::graph::score::{CORNER_TOLERANCE, CURVE_TOLERANCE, graph_parts, primitive_curve, score_graph};
+    let pick = |pos: &[[f32; 3]], lab: &[bool]| -> Vec<[f32; 3]> {
+        pos.iter().zip(lab).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
+    };
+    let moved: Vec<[f32; 3]> =
+        p.points.iter().zip(&p.truth.displacement).map(|(q, d)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]]).collect();
+    let spacing = crate::graph::point_spacing(&p.points);
+    let truth = p.index.curves();
+    let one = |pts: Vec<[f32; 3]>| -> [(GraphScore, f64); 2] {
+        let t = Instant::now();
+        let g = crate::graph::crease_graph(&pts, spacing, &crate::graph::GraphParams::default());
+        let gs = t.elapsed().as_secs_f64();
+        let (curves, corners) = graph_parts(&g);
+        let t = Instant::now();
+        let params = crate::extract::ExtractParams { seed, ..Default::default() };
+        let ex = crate::extract::extract(&pts, 1.0, &params);
+        let es = t.elapsed().as_secs_f64();
+        let prims: Vec<_> = ex.primitives.iter().map(|e| primitive_curve(&e.primitive)).collect();
+        [
+            (score_graph(&curves, &corners, truth, CURVE_TOLERANCE, CORNER_TOLERANCE), gs),
+            (score_graph(&prims, &[], truth, CURVE_TOLERANCE, CORNER_TOLERANCE), es),
+        ]
+    };
+    let [a, b] = one(pick(consolidated, sharp));
+    let [c, d] = one(pick(&moved, &p.truth.sharp));
+    [a, b, c, d]
+}
+
+/// The crease-graph table: curve-instance precision and recall, fitted curves per true curve,
+/// corner precision and recall, adjacencies recovered, and milliseconds per cloud.
+pub fn graph_table(rows: &[GraphRow]) -> String {
+    let mut s = String::from(
+        "| points | method | curve precision | curve recall | curves per true curve | corner precision | corner recall | adjacencies | ms |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let pct = |v: Option<f64>| v.map_or("–".into(), |x| format!("{:.1}", 100.0 * x));
+    for r in rows {
+        let g = &r.score;
+        let corners = |v: Option<f64>| if r.method.ends_with("extract") { "–".to_string() } else { pct(v) };
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |\n",
+            r.source,
+            r.method,
+            pct(g.curve_precision()),
+            pct(g.curve_recall()),
+            g.pieces_per_curve().map_or("–".into(), |x| format!("{x:.2}")),
+            corners(g.corner_precision()),
+            corners(g.corner_recall()),
+            corners(g.adjacency_recall()),
+            r.ms_per_cloud
+        ));
+    }
+    s
 }
 
 impl Report {

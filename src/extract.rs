@@ -191,7 +191,7 @@ impl Model {
 }
 
 /// Median of a non-empty list.
-fn median(mut x: Vec<f64>) -> f64 {
+pub(crate) fn median(mut x: Vec<f64>) -> f64 {
     if x.is_empty() {
         return 0.0;
     }
@@ -200,7 +200,7 @@ fn median(mut x: Vec<f64>) -> f64 {
 }
 
 /// Median nearest-neighbour spacing and median cross-direction spread of 8-neighbourhoods.
-fn spacing_and_band(pts: &[[f32; 3]], index: &NeighborIndex) -> (f64, f64) {
+pub(crate) fn spacing_and_band(pts: &[[f32; 3]], index: &NeighborIndex) -> (f64, f64) {
     let rows = index
         .map_knn(pts, 9, |_, nb| {
             let nn = nb.get(1).map_or(0.0, |x| (x.1 as f64).sqrt());
@@ -234,6 +234,13 @@ fn fit_line(q: &[V]) -> Option<Model> {
 }
 
 fn fit_circle(q: &[V], max_r: f64) -> Option<Model> {
+    fit_circle_parts(q, max_r).map(|(c, n, r)| Model::Circle { c, n, r })
+}
+
+/// Geometric circle fit: the plane by PCA, an algebraic (Kåsa) fit in it refined by
+/// Gauss–Newton on the point-to-circle distance. Returns centre, unit normal and radius
+/// (`None` for fewer than 3 points or a radius outside (0, `max_r`)).
+pub(crate) fn fit_circle_parts(q: &[V], max_r: f64) -> Option<(V, V, f64)> {
     if q.len() < 3 {
         return None;
     }
@@ -275,7 +282,7 @@ fn fit_circle(q: &[V], max_r: f64) -> Option<Model> {
         }
     }
     let c = mean + x * cu + y * cw;
-    (r > 0.0 && r < max_r).then_some(Model::Circle { c, n, r })
+    (r > 0.0 && r < max_r).then_some((c, n, r))
 }
 
 /// Primitives of the sharp points of a cloud in the user's coordinates (`points` and `sharp`

@@ -29,6 +29,7 @@ pub mod detect;
 pub mod eval;
 pub mod extract;
 pub mod ffi;
+pub mod graph;
 pub mod handoff;
 pub mod io;
 pub mod learned;

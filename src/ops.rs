@@ -689,6 +689,13 @@ pub fn registry() -> Vec<OpSpec> {
                     default: Value::Bool(false),
                     help: "Extract segments and circles from the sharp points and draw them.",
                 },
+                ParamSpec {
+                    name: "graph",
+                    human: "Draw crease graph",
+                    kind: ParamType::Bool,
+                    default: Value::Bool(false),
+                    help: "Build the crease graph of the sharp points and draw it: curves coloured by instance, corners as dots.",
+                },
             ],
             stages: &["writers.png"],
             reader: false,
@@ -729,7 +736,102 @@ pub fn registry() -> Vec<OpSpec> {
             reader: false,
             run: run_resample_creases,
         },
+        OpSpec {
+            name: "crease_graph",
+            human: "Point Set: Crease Graph (Curves and Corners)",
+            python: "compute_crease_graph",
+            description: "Groups the consolidated sharp points into creases (segments, arcs, circles, ellipses, B-splines) joined at shared corners, and adds `crease` (int: curve index, -1 for none) to every point.",
+            params: graph_params(),
+            stages: &["filters.crease_graph", "filters.graph"],
+            reader: false,
+            run: run_crease_graph,
+        },
+        OpSpec {
+            name: "write_crease_graph",
+            human: "Point Set: Save Crease Graph",
+            python: "save_crease_graph",
+            description: "Writes the crease graph of the cloud's sharp points: the JSON document of docs/crease-graph.md (.json) or OBJ polylines sharing their corner vertices (.obj).",
+            params: {
+                let mut p = graph_params();
+                p.insert(
+                    0,
+                    ParamSpec {
+                        name: "filename",
+                        human: "Output file",
+                        kind: ParamType::Path { save: true },
+                        default: Value::Path("graph.json".into()),
+                        help: "The .json or .obj file to write.",
+                    },
+                );
+                p
+            },
+            stages: &["writers.crease_graph"],
+            reader: false,
+            run: run_write_crease_graph,
+        },
     ]
+}
+
+/// The detection parameters and the crease graph's own (0 lengths: derived from the cloud).
+fn graph_params() -> Vec<ParamSpec> {
+    let mut p = detection_params();
+    p.push(ParamSpec {
+        name: "link_radius",
+        human: "Link radius",
+        kind: ParamType::Float { min: 0.0, max: f64::MAX },
+        default: Value::Float(0.0),
+        help: "Neighbourhood and link radius of the creases (input units); 0: 2.5 times the cloud's point spacing.",
+    });
+    p.push(ParamSpec {
+        name: "corner_radius",
+        human: "Corner radius",
+        kind: ParamType::Float { min: 0.0, max: f64::MAX },
+        default: Value::Float(0.0),
+        help: "Reach within which crease ends meet at one corner (input units); 0: twice the link radius.",
+    });
+    p.push(ParamSpec {
+        name: "min_points",
+        human: "Fewest points of a crease",
+        kind: ParamType::Int { min: 3, max: i64::from(u32::MAX) },
+        default: Value::Int(crate::graph::GraphParams::default().min_points as i64),
+        help: "Chains of fewer consolidated sharp points are not creases.",
+    });
+    p
+}
+
+/// Detection, then the crease graph of the consolidated sharp points, in file coordinates.
+fn graph_of(cloud: &PointCloud, a: &Args) -> Result<crate::graph::CreaseGraph, String> {
+    let f = features(cloud, a)?;
+    let len = |name: &str| -> Result<Option<f32>, String> {
+        let v = a.float(name)?;
+        Ok((v > 0.0).then_some(v as f32))
+    };
+    let params = crate::graph::GraphParams {
+        link_radius: len("link_radius")?,
+        corner_radius: len("corner_radius")?,
+        min_points: a.count("min_points")?,
+    };
+    Ok(crate::graph::graph_features(&f, &params).translated(cloud.origin()))
+}
+
+fn run_crease_graph(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let g = graph_of(cloud, a)?;
+    let mut out = cloud.clone();
+    out.set_attribute(crate::cloud::Attribute::from_i32("crease", &g.crease_index())).map_err(err)?;
+    Ok(out)
+}
+
+fn run_write_crease_graph(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
+    let path = std::path::Path::new(a.path("filename")?);
+    let g = graph_of(cloud, a)?;
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let text = match ext.as_deref() {
+        Some("json") => serde_json::to_string_pretty(&g.to_json()).map_err(err)?,
+        Some("obj") => g.to_obj(g.link_radius / 2.0),
+        _ => return Err(format!("{}: the crease graph is written as .json or .obj", path.display())),
+    };
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(cloud.clone())
 }
 
 fn seed_param(help: &'static str) -> ParamSpec {
@@ -909,17 +1011,41 @@ fn run_render(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
         Some(s) => (0..n).map(|i| s.get(i) != 0.0).collect(),
         None => vec![false; n],
     };
-    let prims = if a.flag("primitives")? {
-        let norm = Normalization::fit(cloud.positions()).map_err(err)?;
-        crate::extract::primitives_of_sharp(cloud.positions(), &sharp, &norm)
-    } else {
-        Vec::new()
-    };
     let view = crate::render::View::from_name(a.choice("view")?).unwrap_or(crate::render::View::Iso);
     let (w, h) = (a.count("width")?, a.count("height")?);
-    let img = crate::render::render(cloud.positions(), &sharp, &prims, view, w, h).map_err(err)?;
+    let img = if a.flag("graph")? {
+        let g = graph_of_sharp(cloud, &sharp)?;
+        let step = diagonal(cloud.positions()) / w.max(h).max(1) as f64 * 0.5;
+        crate::render::render_overlay(cloud.positions(), &sharp, &crate::render::graph_overlay(&g, step), view, w, h)
+    } else {
+        let prims = if a.flag("primitives")? {
+            let norm = Normalization::fit(cloud.positions()).map_err(err)?;
+            crate::extract::primitives_of_sharp(cloud.positions(), &sharp, &norm)
+        } else {
+            Vec::new()
+        };
+        crate::render::render(cloud.positions(), &sharp, &prims, view, w, h)
+    }
+    .map_err(err)?;
     crate::render::write_png(std::path::Path::new(a.path("filename")?), &img, w, h).map_err(err)?;
     Ok(cloud.clone())
+}
+
+/// The crease graph that pictures draw, with the default parameters: of the cloud's own
+/// detection (`sharp`, `dx dy dz`) when it carries one, else of the points flagged `sharp` where
+/// they are.
+fn graph_of_sharp(cloud: &PointCloud, sharp: &[bool]) -> Result<crate::graph::CreaseGraph, String> {
+    if let Some(f) = crate::detect::features_from_attributes(cloud) {
+        return Ok(crate::graph::graph_features(&f.map_err(err)?, &crate::graph::GraphParams::default()));
+    }
+    let norm = Normalization::fit(cloud.positions()).map_err(err)?;
+    let detection = crate::detect::Detection {
+        sharp: sharp.to_vec(),
+        score: sharp.iter().map(|&s| s as u8 as f32).collect(),
+        displacement: vec![[0.0; 3]; sharp.len()],
+    };
+    let f = crate::detect::Features { detection, consolidated: cloud.positions().to_vec(), normalization: norm };
+    Ok(crate::graph::graph_features(&f, &crate::graph::GraphParams::default()))
 }
 
 fn run_normalize(_: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {

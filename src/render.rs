@@ -1,6 +1,7 @@
 //! Pictures of results (`sfcnet render`): the cloud drawn as depth-tested dots from a chosen
-//! view, sharp points red and the others grey, optional primitives as lines, written as PNG, so
-//! a result can be looked at without a viewer.
+//! view, sharp points red and the others grey, optional primitives or the crease graph (curves
+//! coloured by instance, corners as dots) on top, written as PNG, so a result can be looked at
+//! without a viewer.
 
 use std::path::Path;
 
@@ -69,12 +70,76 @@ fn dot(a: &[f32; 3], b: &[f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
+/// What is drawn over the cloud: curves as dense dots in their colour, and marks (corners) as
+/// larger dots.
+#[derive(Debug, Clone, Default)]
+pub struct Overlay {
+    /// Curves, each as a function sampled at a spacing, with its colour.
+    pub curves: Vec<(Vec<[f64; 3]>, [u8; 3])>,
+    /// Marked points with their colour.
+    pub marks: Vec<([f64; 3], [u8; 3])>,
+}
+
+/// Colour of primitives over the cloud.
+pub const PRIMITIVE_RGB: [u8; 3] = [30, 90, 220];
+/// Colour of corners.
+pub const CORNER_RGB: [u8; 3] = [20, 20, 20];
+
+/// Distinct colours for curve instances (cycled); red is left to the sharp points.
+pub const INSTANCE_PALETTE: [[u8; 3]; 10] = [
+    [31, 119, 180],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [23, 190, 207],
+    [140, 86, 75],
+    [227, 119, 194],
+    [188, 189, 34],
+    [0, 80, 160],
+    [90, 160, 90],
+];
+
+/// The crease graph as an overlay: curves coloured by instance, corners as dots.
+pub fn graph_overlay(g: &crate::graph::CreaseGraph, spacing: f64) -> Overlay {
+    let curves = g
+        .curves
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let pts = c.curve.curve().sample(spacing).into_iter().map(|p| [p.x, p.y, p.z]).collect();
+            (pts, INSTANCE_PALETTE[i % INSTANCE_PALETTE.len()])
+        })
+        .collect();
+    Overlay { curves, marks: g.corners.iter().map(|c| (c.position, CORNER_RGB)).collect() }
+}
+
 /// Draws `points` (with per-point sharp flags) and `primitives` into an RGB image of
 /// `width`×`height` pixels, and returns its bytes (row-major, 3 per pixel).
 pub fn render(
     points: &[[f32; 3]],
     sharp: &[bool],
     primitives: &[Primitive],
+    view: View,
+    width: usize,
+    height: usize,
+) -> Result<Vec<u8>, RenderError> {
+    let span = bbox_diagonal(points);
+    let step = span / (width.max(height).max(1) as f64) * 0.5;
+    let overlay =
+        Overlay { curves: primitives.iter().map(|p| (p.sample(step), PRIMITIVE_RGB)).collect(), marks: Vec::new() };
+    render_overlay(points, sharp, &overlay, view, width, height)
+}
+
+fn bbox_diagonal(points: &[[f32; 3]]) -> f64 {
+    crate::ops::diagonal(points).max(1e-12)
+}
+
+/// Draws `points` (with per-point sharp flags) and an overlay into an RGB image of
+/// `width`×`height` pixels, and returns its bytes (row-major, 3 per pixel).
+pub fn render_overlay(
+    points: &[[f32; 3]],
+    sharp: &[bool],
+    overlay: &Overlay,
     view: View,
     width: usize,
     height: usize,
@@ -127,15 +192,20 @@ pub fn render(
         let (x, y) = to_px(*q);
         splat(x, y, q[2], color, radius);
     }
-    // Primitives on top, as dense dots along them.
-    let step = span / (width.max(height) as f32) * 0.5;
-    for p in primitives {
-        for s in p.sample(step as f64) {
-            let s = [s[0] as f32, s[1] as f32, s[2] as f32];
-            let q = [dot(&s, &r), dot(&s, &u), f32::INFINITY];
-            let (x, y) = to_px(q);
-            splat(x, y, f32::INFINITY, [30, 90, 220], (radius / 2).max(1));
+    // The overlay on top: curves as dense dots along them, then the marks.
+    let on_top = |s: &[f64; 3]| {
+        let s = [s[0] as f32, s[1] as f32, s[2] as f32];
+        to_px([dot(&s, &r), dot(&s, &u), f32::INFINITY])
+    };
+    for (samples, color) in &overlay.curves {
+        for s in samples {
+            let (x, y) = on_top(s);
+            splat(x, y, f32::INFINITY, *color, (radius / 2).max(1));
         }
+    }
+    for (p, color) in &overlay.marks {
+        let (x, y) = on_top(p);
+        splat(x, y, f32::INFINITY, *color, 2 * radius + 1);
     }
     Ok(img)
 }

@@ -288,6 +288,62 @@ fn extract_writes_json_obj_and_resampled_cloud() {
 }
 
 #[test]
+fn graph_writes_json_obj_and_crease_indices_that_agree() {
+    let d = tempfile::tempdir().unwrap();
+    let (json, obj, ply) = (d.path().join("g.json"), d.path().join("w.obj"), d.path().join("c.ply"));
+    let o = sfcnet()
+        .args(["graph", "-q", EXAMPLE, "-o"])
+        .arg(&json)
+        .arg("--obj")
+        .arg(&obj)
+        .arg("--ply")
+        .arg(&ply)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["format"], "sfcnet-crease-graph");
+    assert_eq!(v["version"], 1);
+    let curves = v["curves"].as_array().unwrap();
+    let corners = v["corners"].as_array().unwrap();
+    assert!(!curves.is_empty());
+    // A segment's end at a corner is the corner's position, bit for bit; corners list their curves.
+    for c in curves {
+        let id = c["id"].as_u64().unwrap();
+        for (side, key) in [(0, "start"), (1, "end")] {
+            let Some(k) = c["ends"][side].as_u64() else { continue };
+            let corner = &corners[k as usize];
+            assert!(corner["curves"].as_array().unwrap().iter().any(|x| x.as_u64() == Some(id)));
+            if c["type"] == "segment" {
+                assert_eq!(c[key], corner["position"], "curve {id} {key}");
+            }
+        }
+    }
+    // The PLY's per-point index names the curve whose inliers hold the point.
+    let cloud = read_cloud(&ply, None).unwrap();
+    let crease = cloud.attribute("crease").expect("a crease attribute");
+    assert_eq!(cloud.len(), 5000);
+    for (i, c) in curves.iter().enumerate() {
+        for j in c["inliers"].as_array().unwrap() {
+            assert_eq!(crease.get(j.as_u64().unwrap() as usize), i as f64);
+        }
+    }
+    let inliers: usize = curves.iter().map(|c| c["inliers"].as_array().unwrap().len()).sum();
+    assert_eq!((0..cloud.len()).filter(|&i| crease.get(i) >= 0.0).count(), inliers);
+    // One polyline per curve; the OBJ's vertices start with the corners.
+    let objt = std::fs::read_to_string(&obj).unwrap();
+    assert_eq!(objt.lines().filter(|l| l.starts_with("l ")).count(), curves.len());
+    let first_v: Vec<f64> = objt
+        .lines()
+        .find(|l| l.starts_with("v "))
+        .map_or(Vec::new(), |l| l[2..].split(' ').map(|x| x.parse().unwrap()).collect());
+    if let Some(c0) = corners.first() {
+        let p: Vec<f64> = c0["position"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        assert_eq!(first_v, p);
+    }
+}
+
+#[test]
 fn consolidate_writes_oriented_normals_and_sharp_flags() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("c.ply");

@@ -58,6 +58,10 @@ pub struct EvalArgs {
     /// Hausdorff tolerance for matching primitives to curves (normalised units).
     #[arg(long, default_value_t = sfcnet::eval::MATCH_TOLERANCE)]
     match_tol: f64,
+    /// Also build the crease graph (`sfcnet graph`) and score it beside `extract` on the same
+    /// points: curve instances (Hausdorff ≤ 0.02), corners (≤ 0.03) and adjacencies.
+    #[arg(long)]
+    graph: bool,
     /// Evaluate only the first N models.
     #[arg(long)]
     max_models: Option<usize>,
@@ -80,6 +84,7 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         d_max: a.dmax,
         seed: a.seed,
         extract_tolerance: a.extract.then_some(a.match_tol),
+        graph: a.graph,
         max_models: a.max_models,
         sampling: match a.sampling {
             SamplingArg::Uniform => Sampling::Uniform,
@@ -125,6 +130,14 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     if !report.extraction.is_empty() {
         println!("\nprimitives (RANSAC lines and circles) matched to the true curves, Hausdorff ≤ {}:", a.match_tol);
         print!("{}", sfcnet::eval::extraction_table(&report.extraction));
+    }
+    if !report.graph.is_empty() {
+        println!(
+            "\ncrease graph against the true curves (curves: Hausdorff ≤ {}, corners: ≤ {}; counts summed over models):",
+            sfcnet::graph::score::CURVE_TOLERANCE,
+            sfcnet::graph::score::CORNER_TOLERANCE
+        );
+        print!("{}", sfcnet::eval::graph_table(&report.graph));
     }
     if let Some(path) = a.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;

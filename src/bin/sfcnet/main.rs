@@ -8,6 +8,7 @@ mod declared;
 mod eval;
 mod extract;
 mod filters;
+mod graph;
 mod render;
 mod train;
 mod vcm;
@@ -284,6 +285,9 @@ enum Command {
     Render(render::RenderArgs),
     /// Fit line segments and circles/arcs to the sharp points (RANSAC).
     Extract(extract::ExtractArgs),
+    /// The crease graph: sharp points grouped into curves (segments, arcs, circles, ellipses,
+    /// B-splines) that meet at shared corners (docs/crease-graph.md).
+    Graph(graph::GraphArgs),
     /// Evaluate detectors on an ABC-format folder (a Table-2-style table).
     Eval(eval::EvalArgs),
     /// Train a learned model (SFCNet) with the point-to-feature oracle.
@@ -408,6 +412,7 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Data { command } => data::run(command, cli.quiet),
         Command::Eval(args) => eval::run(args, cli.quiet),
         Command::Extract(args) => extract::run(args, cli.quiet),
+        Command::Graph(args) => graph::run(args, cli.quiet),
         Command::Consolidate(args) => consolidate::run(args, cli.quiet),
         Command::Render(args) => render::run(args, cli.quiet),
         Command::Train(args) => train::run(args, cli.quiet),

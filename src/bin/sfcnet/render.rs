@@ -1,4 +1,5 @@
-//! `sfcnet render`: a PNG picture of a cloud, its sharp points and (optionally) primitives.
+//! `sfcnet render`: a PNG picture of a cloud, its sharp points and (optionally) primitives or
+//! the crease graph.
 
 use std::path::PathBuf;
 
@@ -6,7 +7,7 @@ use clap::Args;
 
 use crate::declared;
 use sfcnet::io::read_cloud;
-use sfcnet::render::{View, render, write_png};
+use sfcnet::render::{View, render, render_overlay, write_png};
 
 #[derive(Args)]
 pub struct RenderArgs {
@@ -21,6 +22,8 @@ pub struct RenderArgs {
     view: String,
     #[arg(long, help = declared::help("render", "primitives"))]
     primitives: bool,
+    #[arg(long, help = declared::help("render", "graph"), conflicts_with = "primitives")]
+    graph: bool,
     #[arg(long, help = declared::help("render", "width"), default_value = declared::default("render", "width"),
           value_parser = declared::parser::<usize>("render", "width"))]
     width: usize,
@@ -36,13 +39,20 @@ pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
         View::from_name(&a.view).ok_or_else(|| format!("unknown view `{}` (known: iso, top, front, side)", a.view))?;
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
-    let prims = if a.primitives {
-        sfcnet::extract::primitives_of_sharp(&f.consolidated, &f.detection.sharp, &f.normalization)
+    let img = if a.graph {
+        let g = sfcnet::graph::graph_features(&f, &sfcnet::graph::GraphParams::default());
+        let step = sfcnet::ops::diagonal(&f.consolidated) / a.width.max(a.height).max(1) as f64 * 0.5;
+        let overlay = sfcnet::render::graph_overlay(&g, step);
+        render_overlay(&f.consolidated, &f.detection.sharp, &overlay, view, a.width, a.height)
     } else {
-        Vec::new()
-    };
-    let img =
-        render(&f.consolidated, &f.detection.sharp, &prims, view, a.width, a.height).map_err(|e| e.to_string())?;
+        let prims = if a.primitives {
+            sfcnet::extract::primitives_of_sharp(&f.consolidated, &f.detection.sharp, &f.normalization)
+        } else {
+            Vec::new()
+        };
+        render(&f.consolidated, &f.detection.sharp, &prims, view, a.width, a.height)
+    }
+    .map_err(|e| e.to_string())?;
     write_png(&a.output, &img, a.width, a.height).map_err(|e| e.to_string())?;
     if !quiet {
         println!("{}: {} points drawn to {}", a.input.display(), cloud.len(), a.output.display());

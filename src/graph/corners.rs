@@ -1,0 +1,435 @@
+//! Creases joined into a graph: broken creases merged, corners at the least-squares meeting
+//! point of the crease ends that gather there, T-junctions, and every end snapped onto its
+//! corner so that connected curves share their end points exactly.
+
+use nalgebra::{Matrix3, Rotation3, Unit};
+
+use super::chains::UnionFind;
+use super::fit::{Fit, bspline_with_ends, fit_best, param_count};
+use crate::abc::SharpCurve;
+use crate::curves::{CircleArc, EllipseArc, Segment, V3};
+
+/// Ends whose outward directions are within this angle of opposite continue each other.
+pub const CONTINUE_DEG: f64 = 30.0;
+
+/// A crease while the graph is built: its fit and its points (indices into the sharp points).
+#[derive(Debug, Clone)]
+pub(crate) struct Piece {
+    pub fit: Fit,
+    pub members: Vec<usize>,
+}
+
+/// Corner candidates: the meeting point and the curve ends (curve, 0 = start / 1 = end) there.
+#[derive(Debug, Clone)]
+pub(crate) struct Node {
+    pub position: V3,
+    pub ends: Vec<(usize, usize)>,
+    /// Curves that pass through the corner without ending there (a T on a free-form crease).
+    pub through: Vec<usize>,
+}
+
+/// Whether a curve has two ends.
+pub(crate) fn is_open(c: &SharpCurve) -> bool {
+    !c.curve().is_closed()
+}
+
+/// A curve end and its outward unit direction.
+pub(crate) fn end_of(c: &SharpCurve, side: usize) -> (V3, V3) {
+    let (t, inner) = if side == 0 { (0.0, 0.01) } else { (1.0, 0.99) };
+    let (p, q) = (c.curve().point(t), c.curve().point(inner));
+    let d = p - q;
+    let n = d.norm();
+    (p, if n > 0.0 { d / n } else { V3::zeros() })
+}
+
+/// Total criterion cost of a set of pieces.
+fn cost_of(pieces: &[&Piece]) -> f64 {
+    pieces.iter().map(|p| p.fit.cost).sum()
+}
+
+/// The points of `a` then `b`, ordered so that `a`'s end `sa` meets `b`'s end `sb`, with
+/// parameters by their projection onto the two curves.
+fn joined(a: &Piece, sa: usize, b: &Piece, sb: usize, pts: &[V3]) -> (Vec<usize>, Vec<f64>) {
+    let para = |pc: &Piece, flip: bool| -> Vec<(f64, usize)> {
+        let mut v: Vec<(f64, usize)> = pc
+            .members
+            .iter()
+            .map(|&i| {
+                let t = pc.fit.curve.closest(&pts[i]).t;
+                (if flip { 1.0 - t } else { t }, i)
+            })
+            .collect();
+        v.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        v
+    };
+    let (la, lb) = (a.fit.curve.curve().length(), b.fit.curve.curve().length());
+    let gap = (end_of(&a.fit.curve, sa).0 - end_of(&b.fit.curve, sb).0).norm();
+    let total = (la + gap + lb).max(1e-300);
+    let mut idx = Vec::new();
+    let mut par = Vec::new();
+    for (t, i) in para(a, sa == 0) {
+        idx.push(i);
+        par.push(t * la / total);
+    }
+    for (t, i) in para(b, sb == 1) {
+        idx.push(i);
+        par.push((la + gap + t * lb) / total);
+    }
+    (idx, par)
+}
+
+/// Merges creases that one gap or one mis-cut broke in two, and closes creases whose two ends
+/// meet, wherever the criterion prefers one curve to two (or a closed curve to an open one).
+pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach: f64) -> Vec<Piece> {
+    let cos_cont = CONTINUE_DEG.to_radians().cos();
+    loop {
+        let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+        for a in 0..pieces.len() {
+            if !is_open(&pieces[a].fit.curve) {
+                continue;
+            }
+            for sa in 0..2 {
+                let (pa, da) = end_of(&pieces[a].fit.curve, sa);
+                for (b, pb_piece) in pieces.iter().enumerate().skip(a) {
+                    if !is_open(&pb_piece.fit.curve) {
+                        continue;
+                    }
+                    for sb in 0..2 {
+                        if a == b && sb <= sa {
+                            continue;
+                        }
+                        let (pb, db) = end_of(&pb_piece.fit.curve, sb);
+                        let d = (pa - pb).norm();
+                        // Facing each other across the gap, not back to back (both ends of a
+                        // short segment are near and opposite too).
+                        let facing = (pb - pa).dot(&da) >= -1e-9 && (pa - pb).dot(&db) >= -1e-9;
+                        if d <= reach && facing && da.dot(&db) < -cos_cont {
+                            cands.push((d, a, sa, b, sb));
+                        }
+                    }
+                }
+            }
+        }
+        cands.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2, x.3, x.4).cmp(&(y.1, y.2, y.3, y.4))));
+        let mut done = false;
+        for (_, a, sa, b, sb) in cands {
+            if a == b {
+                // Both ends of one crease: try it closed.
+                let q: Vec<V3> = pieces[a].members.iter().map(|&i| pts[i]).collect();
+                let (c, x, y, _) = super::fit::principal(&q);
+                let mut by: Vec<(f64, usize)> = pieces[a]
+                    .members
+                    .iter()
+                    .map(|&i| {
+                        let w = pts[i] - c;
+                        (w.dot(&y).atan2(w.dot(&x)).rem_euclid(std::f64::consts::TAU), i)
+                    })
+                    .collect();
+                by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+                let q: Vec<V3> = by.iter().map(|x| pts[x.1]).collect();
+                let par: Vec<f64> = by.iter().map(|x| x.0 / std::f64::consts::TAU).collect();
+                if let Some(f) = fit_best(&q, &par, true, sigma)
+                    && f.cost <= pieces[a].fit.cost
+                {
+                    pieces[a] = Piece { fit: f, members: by.iter().map(|x| x.1).collect() };
+                    done = true;
+                    break;
+                }
+                continue;
+            }
+            let (idx, par) = joined(&pieces[a], sa, &pieces[b], sb, pts);
+            let q: Vec<V3> = idx.iter().map(|&i| pts[i]).collect();
+            if let Some(f) = fit_best(&q, &par, false, sigma)
+                && f.cost <= cost_of(&[&pieces[a], &pieces[b]])
+            {
+                pieces[a] = Piece { fit: f, members: idx };
+                pieces.remove(b);
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            return pieces;
+        }
+    }
+}
+
+/// The point minimising the squared distances to the lines through each end along its
+/// direction, plus `mu` times the squared distances to the ends (which keeps nearly parallel
+/// lines well posed: their meeting point is then between the ends).
+pub(crate) fn meeting_point(ends: &[(V3, V3)], mu: f64) -> V3 {
+    let mut a = Matrix3::zeros();
+    let mut b = V3::zeros();
+    for (p, d) in ends {
+        let proj = Matrix3::identity() - d * d.transpose() + Matrix3::identity() * mu;
+        a += proj;
+        b += proj * p;
+    }
+    let mean = ends.iter().map(|e| e.0).sum::<V3>() / ends.len().max(1) as f64;
+    a.lu().solve(&b).filter(|x| x.iter().all(|c| c.is_finite())).unwrap_or(mean)
+}
+
+/// Weight of the ends themselves in [`meeting_point`].
+const MU: f64 = 0.02;
+
+/// Corners where two or more crease ends meet within `reach`, the meeting point no farther than
+/// `reach` from each of its ends (ends that would be are left open).
+pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
+    let ends: Vec<(usize, usize)> =
+        (0..pieces.len()).filter(|&c| is_open(&pieces[c].fit.curve)).flat_map(|c| [(c, 0), (c, 1)]).collect();
+    let geo: Vec<(V3, V3)> = ends.iter().map(|&(c, s)| end_of(&pieces[c].fit.curve, s)).collect();
+    let mut uf = UnionFind::new(ends.len());
+    for i in 0..ends.len() {
+        for j in i + 1..ends.len() {
+            if ends[i].0 != ends[j].0 && (geo[i].0 - geo[j].0).norm() <= reach {
+                uf.union(i, j);
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for i in 0..ends.len() {
+        groups.entry(uf.find(i)).or_default().push(i);
+    }
+    let mut nodes = Vec::new();
+    for (_, mut g) in groups {
+        // One end per curve: a curve that reaches a corner with both ends keeps the nearer.
+        let centre = g_mean(&g, &geo);
+        g.sort_by(|&a, &b| (geo[a].0 - centre).norm().total_cmp(&(geo[b].0 - centre).norm()).then(a.cmp(&b)));
+        let mut seen = std::collections::HashSet::new();
+        g.retain(|&i| seen.insert(ends[i].0));
+        // Drop the farthest end until every end is within reach of the meeting point.
+        while g.len() >= 2 {
+            let x = meeting_point(&g.iter().map(|&i| geo[i]).collect::<Vec<_>>(), MU);
+            let (far, d) = g
+                .iter()
+                .enumerate()
+                .map(|(k, &i)| (k, (geo[i].0 - x).norm()))
+                .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            if d <= reach {
+                nodes.push(Node { position: x, ends: g.iter().map(|&i| ends[i]).collect(), through: Vec::new() });
+                break;
+            }
+            g.remove(far);
+        }
+    }
+    nodes
+}
+
+fn g_mean(g: &[usize], geo: &[(V3, V3)]) -> V3 {
+    g.iter().map(|&i| geo[i].0).sum::<V3>() / g.len().max(1) as f64
+}
+
+/// Drops pieces shorter than `reach` whose two ends are within `reach` of other pieces' ends
+/// on both sides: the debris of a junction zone, not a crease.
+pub(crate) fn drop_debris(pieces: Vec<Piece>, reach: f64) -> Vec<Piece> {
+    let ends: Vec<[V3; 2]> = pieces.iter().map(|p| [end_of(&p.fit.curve, 0).0, end_of(&p.fit.curve, 1).0]).collect();
+    let keep: Vec<bool> = (0..pieces.len())
+        .map(|c| {
+            let p = &pieces[c].fit.curve;
+            if !is_open(p) || p.curve().length() >= reach {
+                return true;
+            }
+            let near = |x: &V3| {
+                (0..pieces.len())
+                    .any(|o| o != c && is_open(&pieces[o].fit.curve) && ends[o].iter().any(|e| (e - x).norm() <= reach))
+            };
+            !(near(&ends[c][0]) && near(&ends[c][1]))
+        })
+        .collect();
+    pieces.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p).collect()
+}
+
+/// T-junctions: an end that no corner took, within `reach` of another crease's interior (at
+/// least `reach` from its ends). The corner is the point of that crease nearest the end's own
+/// line; segments and arcs are split there (a B-rep edge ends where another meets it), a
+/// free-form crease passes through.
+pub(crate) fn t_junctions(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts: &[V3], reach: f64, sigma: f64) {
+    let mut taken: std::collections::HashSet<(usize, usize)> = nodes.iter().flat_map(|n| n.ends.clone()).collect();
+    let mut c = 0;
+    while c < pieces.len() {
+        for side in 0..2 {
+            if !is_open(&pieces[c].fit.curve) || taken.contains(&(c, side)) {
+                continue;
+            }
+            let (e, d) = end_of(&pieces[c].fit.curve, side);
+            let mut best: Option<(f64, usize, V3, f64)> = None;
+            for (o, other) in pieces.iter().enumerate() {
+                if o == c {
+                    continue;
+                }
+                // The point of `other` nearest the end's line, by alternating projections.
+                let mut x = other.fit.curve.closest(&e);
+                for _ in 0..4 {
+                    let s = (x.point - e).dot(&d).max(0.0);
+                    x = other.fit.curve.closest(&(e + d * s));
+                }
+                let dist = (x.point - e).norm();
+                let near_end = is_open(&other.fit.curve)
+                    && (0..2).any(|s| (end_of(&other.fit.curve, s).0 - x.point).norm() < reach);
+                if dist <= reach && !near_end && best.as_ref().is_none_or(|b| dist < b.0) {
+                    best = Some((dist, o, x.point, x.t));
+                }
+            }
+            let Some((_, o, x, t)) = best else { continue };
+            taken.insert((c, side));
+            match split(&pieces[o], t, x, pts, sigma) {
+                Some((first, second)) => {
+                    // `o` keeps its first part (its end 1 now at x); the second part is new.
+                    let new_id = pieces.len();
+                    pieces[o] = first;
+                    pieces.push(second);
+                    for n in nodes.iter_mut() {
+                        for end in n.ends.iter_mut() {
+                            if *end == (o, 1) {
+                                *end = (new_id, 1);
+                            }
+                        }
+                    }
+                    if taken.remove(&(o, 1)) {
+                        taken.insert((new_id, 1));
+                    }
+                    taken.insert((o, 1));
+                    taken.insert((new_id, 0));
+                    nodes.push(Node { position: x, ends: vec![(c, side), (o, 1), (new_id, 0)], through: Vec::new() });
+                }
+                None => nodes.push(Node { position: x, ends: vec![(c, side)], through: vec![o] }),
+            }
+        }
+        c += 1;
+    }
+}
+
+/// A segment, arc or elliptic arc cut at parameter `t` (point `x`) into two, each keeping the
+/// points on its side; `None` for other curves or when a side would keep fewer than 3 points.
+fn split(p: &Piece, t: f64, x: V3, pts: &[V3], sigma: f64) -> Option<(Piece, Piece)> {
+    let (c1, c2) = match &p.fit.curve {
+        SharpCurve::Segment(s) => {
+            (SharpCurve::Segment(Segment { a: s.a, b: x }), SharpCurve::Segment(Segment { a: x, b: s.b }))
+        }
+        SharpCurve::Circle(c) if c.sweep < std::f64::consts::TAU => {
+            let cut = c.sweep * t;
+            (
+                SharpCurve::Circle(CircleArc { sweep: cut, ..*c }),
+                SharpCurve::Circle(CircleArc { start: c.start + cut, sweep: c.sweep - cut, ..*c }),
+            )
+        }
+        SharpCurve::Ellipse(e) if e.sweep < std::f64::consts::TAU => {
+            // The split angle of the point itself (eccentric anomaly), not the arc-length share.
+            let w = x - e.center;
+            let th = (w.dot(&e.y_axis) / e.b).atan2(w.dot(&e.x_axis) / e.a);
+            let mut cut = th - e.start;
+            cut = cut.rem_euclid(std::f64::consts::TAU);
+            if cut <= 0.0 || cut >= e.sweep {
+                return None;
+            }
+            (
+                SharpCurve::Ellipse(EllipseArc { sweep: cut, ..*e }),
+                SharpCurve::Ellipse(EllipseArc { start: e.start + cut, sweep: e.sweep - cut, ..*e }),
+            )
+        }
+        _ => return None,
+    };
+    let (mut m1, mut m2) = (Vec::new(), Vec::new());
+    for &i in &p.members {
+        if p.fit.curve.closest(&pts[i]).t <= t { m1.push(i) } else { m2.push(i) }
+    }
+    if m1.len() < 3 || m2.len() < 3 {
+        return None;
+    }
+    let mk = |curve: SharpCurve, members: Vec<usize>| {
+        let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
+        let rms = super::fit::rms_of(&curve, &q);
+        let cost = super::fit::cost(q.len(), rms, sigma, param_count(&curve));
+        Piece { fit: Fit { curve, rms, cost }, members }
+    };
+    Some((mk(c1, m1), mk(c2, m2)))
+}
+
+/// The similarity (rotation, uniform scale, translation) taking `p0 → q0` and `p1 → q1` with
+/// the least rotation; a translation when `p0` and `p1` (nearly) coincide.
+fn similarity(p0: V3, p1: V3, q0: V3, q1: V3) -> impl Fn(V3) -> V3 + Copy {
+    let (u, w) = (p1 - p0, q1 - q0);
+    let (lu, lw) = (u.norm(), w.norm());
+    let (s, rot) = if lu > 1e-9 && lw > 1e-9 {
+        let r = Rotation3::rotation_between(&u, &w).unwrap_or_else(|| {
+            // Opposite vectors: half a turn about any perpendicular.
+            let axis = if u.x.abs() < 0.9 { u.cross(&V3::x()) } else { u.cross(&V3::y()) };
+            Rotation3::from_axis_angle(&Unit::new_normalize(axis), std::f64::consts::PI)
+        });
+        (lw / lu, r)
+    } else {
+        (1.0, Rotation3::identity())
+    };
+    move |x: V3| q0 + rot * (x - p0) * s
+}
+
+/// The curve with its ends moved exactly onto `targets` (`None`: the end stays): segments take
+/// the targets as ends; a clamped B-spline, as end poles; arcs and elliptic arcs move by the
+/// similarity that takes their ends to the targets (a free end stays where it is), which keeps
+/// them arcs and ellipses.
+pub(crate) fn snapped(c: &SharpCurve, targets: [Option<V3>; 2]) -> SharpCurve {
+    if targets == [None, None] {
+        return c.clone();
+    }
+    let (e0, e1) = (c.curve().point(0.0), c.curve().point(1.0));
+    let (q0, q1) = (targets[0].unwrap_or(e0), targets[1].unwrap_or(e1));
+    match c {
+        SharpCurve::Segment(_) => SharpCurve::Segment(Segment { a: q0, b: q1 }),
+        SharpCurve::BSpline(b) => bspline_with_ends(b, targets[0], targets[1]).map_or(c.clone(), SharpCurve::BSpline),
+        SharpCurve::Circle(a) => {
+            let f = similarity(e0, e1, q0, q1);
+            let (p0, s) = (f(a.center), (f(a.center + a.x_axis) - f(a.center)).norm());
+            let x = (f(a.center + a.x_axis) - p0) / s;
+            let y = (f(a.center + a.y_axis) - p0) / s;
+            SharpCurve::Circle(CircleArc { center: p0, radius: a.radius * s, x_axis: x, y_axis: y, ..*a })
+        }
+        SharpCurve::Ellipse(e) => {
+            let f = similarity(e0, e1, q0, q1);
+            let (p0, s) = (f(e.center), (f(e.center + e.x_axis) - f(e.center)).norm());
+            let x = (f(e.center + e.x_axis) - p0) / s;
+            let y = (f(e.center + e.y_axis) - p0) / s;
+            SharpCurve::Ellipse(EllipseArc { center: p0, a: e.a * s, b: e.b * s, x_axis: x, y_axis: y, ..*e })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn three_edges_of_a_box_corner_meet_at_the_corner() {
+        // Lines along x, y and z from the origin, each seen from 0.05 onwards (the junction
+        // zone is not part of any crease): their directions point back at the origin.
+        let ends = [
+            (V3::new(0.05, 0.0, 0.0), -V3::x()),
+            (V3::new(0.0, 0.06, 0.0), -V3::y()),
+            (V3::new(0.0, 0.0, 0.04), -V3::z()),
+        ];
+        let x = meeting_point(&ends, MU);
+        assert!(x.norm() < 0.002, "{x:?}");
+    }
+
+    #[test]
+    fn a_snapped_arc_ends_exactly_on_its_targets_and_stays_round() {
+        let a = CircleArc {
+            center: V3::new(0.0, 0.0, 0.0),
+            radius: 0.5,
+            x_axis: V3::x(),
+            y_axis: V3::y(),
+            start: 0.0,
+            sweep: std::f64::consts::FRAC_PI_2,
+        };
+        let (t0, t1) = (V3::new(0.51, 0.01, 0.0), V3::new(-0.01, 0.49, 0.005));
+        let s = snapped(&SharpCurve::Circle(a), [Some(t0), Some(t1)]);
+        assert!((s.curve().point(0.0) - t0).norm() < 1e-12);
+        assert!((s.curve().point(1.0) - t1).norm() < 1e-12);
+        let SharpCurve::Circle(c) = s else { panic!() };
+        // Every point stays on a circle: its distance to the centre is the radius.
+        for i in 0..10 {
+            let p = SharpCurve::Circle(c).curve().point(i as f64 / 9.0);
+            assert!(((p - c.center).norm() - c.radius).abs() < 1e-12);
+        }
+        assert!((c.radius - 0.5).abs() < 0.02);
+    }
+}
