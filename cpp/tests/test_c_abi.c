@@ -315,6 +315,9 @@ int main(void) {
       CHECK(sfcnet_detect_file(&lp, NULL, "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
       CHECK(sfcnet_detect_file(NULL, "test_c_abi_box.xyz", "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
       CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "x.e57", NULL) == SFCNET_ERROR_IO);
+      remove("test_c_abi_box.xyz");
+      remove("test_c_abi_box.las");
+      remove("test_c_abi_box.ply");
       sfcnet_result_free(lr);
     }
     lp.threshold = 1.5f;

@@ -161,6 +161,8 @@ int main() {
     for (std::size_t i = 0; i < xyz.size(); i += 3) std::fprintf(f, "%.9g %.9g %.9g\n", xyz[i], xyz[i + 1], xyz[i + 2]);
     std::fclose(f);
     CHECK(sfcnet::rs::detect_file("test_cxx_cube.xyz", "test_cxx_cube.laz", classic) == d->sharp_count());
+    std::remove("test_cxx_cube.xyz");
+    std::remove("test_cxx_cube.laz");
   } else {
     CHECK(false);
   }
