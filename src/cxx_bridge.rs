@@ -1,5 +1,5 @@
-//! The C++ API, through `cxx`: detection with every option, consolidation, extraction and the
-//! reconstruction hand-off. Results are owned by `rust::Box` (freed by their destructors) and
+//! The C++ API, through `cxx`: detection with every option, consolidation, extraction, the
+//! crease graph and the reconstruction hand-off. Results are owned by `rust::Box` (freed by their destructors) and
 //! errors are thrown as `rust::Error` carrying the library's message. The PCL filters are built
 //! on it. `sfcnet::rs::default_config()` is every interface's default
 //! ([`DetectorConfig::default`]: the learned method with the embedded model). C++ code includes
@@ -84,9 +84,31 @@ mod bridge {
         rms: f64,
     }
 
+    /// One crease-graph curve in brief, in input coordinates (the full parameters are in the
+    /// graph's JSON).
+    #[derive(Debug, Clone, Copy)]
+    struct GraphCurve {
+        /// 0: segment, 1: arc, 2: circle, 3: ellipse or elliptic arc, 4: cubic B-spline.
+        kind: u32,
+        /// The point at its start (a corner's position when it starts at one).
+        start: [f64; 3],
+        /// The point at its end.
+        end: [f64; 3],
+        /// The corner at its start, -1 for none.
+        start_corner: i64,
+        /// The corner at its end, -1 for none.
+        end_corner: i64,
+        /// Number of inlier points.
+        inliers: usize,
+        /// Root-mean-square distance of the inliers (input units).
+        rms: f64,
+    }
+
     extern "Rust" {
         /// The result of one detection.
         type Detection;
+        /// The crease graph of one cloud.
+        type CreaseGraph;
         /// Primitives extracted from one cloud.
         type Primitives;
         /// A reconstruction hand-off cloud.
@@ -119,6 +141,17 @@ mod bridge {
         /// Per input point, the index of its primitive or -1.
         fn assignment(self: &Primitives) -> &[i64];
 
+        /// Detects, consolidates and builds the crease graph (as `sfcnet graph`).
+        fn crease_graph(xyz: &[f32], config: &Config) -> Result<Box<CreaseGraph>>;
+        /// The curves.
+        fn curves(self: &CreaseGraph) -> &[GraphCurve];
+        /// Corner positions, packed `x y z` (input coordinates).
+        fn corner_positions(self: &CreaseGraph) -> &[f64];
+        /// Per input point, the index of its curve or -1.
+        fn assignment(self: &CreaseGraph) -> &[i64];
+        /// The `sfcnet-crease-graph` JSON document (docs/crease-graph.md).
+        fn json(self: &CreaseGraph) -> &str;
+
         /// The reconstruction hand-off: sharp points moved onto their creases, farthest-point
         /// subsampled to `n_points` (0: all), normals by PCA oriented over the whole cloud.
         fn handoff(xyz: &[f32], config: &Config, n_points: usize) -> Result<Box<Handoff>>;
@@ -141,7 +174,7 @@ mod bridge {
     }
 }
 
-use bridge::{Config, ExtractConfig, Primitive};
+use bridge::{Config, ExtractConfig, GraphCurve, Primitive};
 
 /// The result of one detection, owned by C++ through `rust::Box`.
 pub struct Detection {
@@ -155,6 +188,14 @@ pub struct Detection {
 pub struct Primitives {
     items: Vec<Primitive>,
     assignment: Vec<i64>,
+}
+
+/// A crease graph, owned by C++ through `rust::Box`.
+pub struct CreaseGraph {
+    curves: Vec<GraphCurve>,
+    corners: Vec<f64>,
+    assignment: Vec<i64>,
+    json: String,
 }
 
 /// A hand-off cloud, owned by C++ through `rust::Box`.
@@ -331,6 +372,25 @@ fn extract(xyz: &[f32], config: &Config, options: &ExtractConfig) -> Result<Box<
     Ok(Box::new(Primitives { items, assignment }))
 }
 
+fn crease_graph(xyz: &[f32], config: &Config) -> Result<Box<CreaseGraph>, String> {
+    let Detected { all, finite, features: f } = detected(xyz, config)?;
+    let g = crate::graph::graph_features(&f, &crate::graph::GraphParams::default()).reindexed(&finite, all.len());
+    let (brief, corners, assignment, json) = g.brief();
+    let curves = brief
+        .iter()
+        .map(|c| GraphCurve {
+            kind: c.kind as u32,
+            start: c.start,
+            end: c.end,
+            start_corner: c.ends[0],
+            end_corner: c.ends[1],
+            inliers: c.inliers,
+            rms: c.rms,
+        })
+        .collect();
+    Ok(Box::new(CreaseGraph { curves, corners: corners.into_iter().flatten().collect(), assignment, json }))
+}
+
 fn handoff(xyz: &[f32], config: &Config, n_points: usize) -> Result<Box<Handoff>, String> {
     let Detected { all, finite, features: f } = detected(xyz, config)?;
     let pts: Vec<[f32; 3]> = finite.iter().map(|&i| all[i]).collect();
@@ -385,6 +445,24 @@ impl Primitives {
 
     fn assignment(&self) -> &[i64] {
         &self.assignment
+    }
+}
+
+impl CreaseGraph {
+    fn curves(&self) -> &[GraphCurve] {
+        &self.curves
+    }
+
+    fn corner_positions(&self) -> &[f64] {
+        &self.corners
+    }
+
+    fn assignment(&self) -> &[i64] {
+        &self.assignment
+    }
+
+    fn json(&self) -> &str {
+        &self.json
     }
 }
 

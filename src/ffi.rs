@@ -49,7 +49,8 @@ pub enum sfcnet_status {
     SFCNET_ERROR_IO = 8,
 }
 
-/// The version of the C ABI: the layout of `sfcnet_params` and the set of functions. A
+/// The version of the C ABI: the layout of `sfcnet_params` and the signatures of its functions
+/// (functions are only added within one version, never changed or removed). A
 /// program checks `sfcnet_abi_version() == SFCNET_ABI_VERSION` to know that the library it
 /// loaded is the one its header describes.
 pub const SFCNET_ABI_VERSION: u32 = 2;
@@ -628,6 +629,203 @@ pub unsafe extern "C" fn sfcnet_primitives_free(p: *mut sfcnet_primitives) {
     if !p.is_null() {
         // SAFETY: the caller passes a live pointer from Box::into_raw.
         shield((), || drop(unsafe { Box::from_raw(p) }));
+    }
+}
+
+/// Kinds of crease-graph curves.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum sfcnet_curve_kind {
+    /// A line segment.
+    SFCNET_CURVE_SEGMENT = 0,
+    /// A circular arc.
+    SFCNET_CURVE_ARC = 1,
+    /// A full circle.
+    SFCNET_CURVE_CIRCLE = 2,
+    /// An ellipse or elliptic arc.
+    SFCNET_CURVE_ELLIPSE = 3,
+    /// A cubic B-spline.
+    SFCNET_CURVE_BSPLINE = 4,
+}
+
+/// One crease-graph curve in brief, in the input's coordinates; its full parameters are in the
+/// graph's JSON (`sfcnet_graph_json`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct sfcnet_graph_curve {
+    /// A `sfcnet_curve_kind` value.
+    pub kind: u32,
+    /// The point at its start (a corner's position when it starts at one).
+    pub start: [f64; 3],
+    /// The point at its end.
+    pub end: [f64; 3],
+    /// The corner at its start, −1 for an open end or a closed curve.
+    pub start_corner: i64,
+    /// The corner at its end, −1 for none.
+    pub end_corner: i64,
+    /// Number of inlier points.
+    pub inliers: usize,
+    /// Root-mean-square distance of the inliers (input units).
+    pub rms: f64,
+}
+
+/// A crease graph, owned by the caller (free with `sfcnet_graph_free`).
+pub struct sfcnet_graph {
+    curves: Vec<sfcnet_graph_curve>,
+    corners: Vec<[f64; 3]>,
+    assignment: Vec<i64>,
+    json: std::ffi::CString,
+}
+
+/// Detects, consolidates and builds the crease graph (default settings, as `sfcnet graph`) of
+/// `n` points; `*out` receives the graph. Arguments as [`sfcnet_detect`].
+///
+/// # Safety
+/// As for [`sfcnet_detect`]; `out` is writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_crease_graph(
+    params: *const sfcnet_params,
+    xyz: *const f32,
+    n: usize,
+    stride_bytes: usize,
+    out: *mut *mut sfcnet_graph,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: per this function's contract.
+        unsafe { clear_out(out)? };
+        // SAFETY: per this function's contract.
+        let input = unsafe { read_input(params, xyz, n, stride_bytes)? };
+        let f = input.detect()?;
+        let g = crate::graph::graph_features(&f, &crate::graph::GraphParams::default()).reindexed(&input.finite, n);
+        let (brief, corners, assignment, text) = g.brief();
+        let curves = brief
+            .iter()
+            .map(|c| sfcnet_graph_curve {
+                kind: c.kind as u32,
+                start: c.start,
+                end: c.end,
+                start_corner: c.ends[0],
+                end_corner: c.ends[1],
+                inliers: c.inliers,
+                rms: c.rms,
+            })
+            .collect();
+        let json = std::ffi::CString::new(text)
+            .or_else(|e| fail(sfcnet_status::SFCNET_ERROR_DETECTION, format!("the graph as JSON: {e}")))?;
+        let graph = sfcnet_graph { curves, corners, assignment, json };
+        // SAFETY: checked non-NULL; ownership passes to the caller.
+        unsafe { out.write(Box::into_raw(Box::new(graph))) };
+        Ok(())
+    })
+}
+
+/// Number of curves (0 for NULL).
+///
+/// # Safety
+/// `g` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_curve_count(g: *const sfcnet_graph) -> usize {
+    // SAFETY: NULL or live, per the contract.
+    shield(0, || unsafe { g.as_ref() }.map_or(0, |g| g.curves.len()))
+}
+
+/// Number of corners (0 for NULL).
+///
+/// # Safety
+/// `g` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_corner_count(g: *const sfcnet_graph) -> usize {
+    // SAFETY: NULL or live, per the contract.
+    shield(0, || unsafe { g.as_ref() }.map_or(0, |g| g.corners.len()))
+}
+
+/// Copies curve `i` into `*out`.
+///
+/// # Safety
+/// `g` is NULL or live; `out` is NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_curve_get(
+    g: *const sfcnet_graph,
+    i: usize,
+    out: *mut sfcnet_graph_curve,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: NULL or live, per the contract.
+        let Some(g) = (unsafe { g.as_ref() }) else {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "graph is NULL");
+        };
+        if out.is_null() {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "out is NULL");
+        }
+        let Some(c) = g.curves.get(i) else {
+            return fail(sfcnet_status::SFCNET_ERROR_INVALID_ARGUMENT, format!("curve {i} ≥ count {}", g.curves.len()));
+        };
+        // SAFETY: checked non-NULL; the caller guarantees it is writable.
+        unsafe { out.write(*c) };
+        Ok(())
+    })
+}
+
+/// Copies the position of corner `i` into `position[0..3]`.
+///
+/// # Safety
+/// `g` is NULL or live; `position` is NULL or points to 3 writable doubles.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_corner_position(
+    g: *const sfcnet_graph,
+    i: usize,
+    position: *mut f64,
+) -> sfcnet_status {
+    guard(|| {
+        // SAFETY: NULL or live, per the contract.
+        let Some(g) = (unsafe { g.as_ref() }) else {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "graph is NULL");
+        };
+        if position.is_null() {
+            return fail(sfcnet_status::SFCNET_ERROR_NULL_POINTER, "position is NULL");
+        }
+        let Some(p) = g.corners.get(i) else {
+            return fail(
+                sfcnet_status::SFCNET_ERROR_INVALID_ARGUMENT,
+                format!("corner {i} ≥ count {}", g.corners.len()),
+            );
+        };
+        // SAFETY: checked non-NULL; the caller guarantees three writable doubles.
+        unsafe { std::ptr::copy_nonoverlapping(p.as_ptr(), position, 3) };
+        Ok(())
+    })
+}
+
+/// Borrows the per-point curve index (−1 for none), one per input point.
+///
+/// # Safety
+/// `g` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_assignment(g: *const sfcnet_graph) -> *const i64 {
+    // SAFETY: NULL or live, per the contract.
+    shield(std::ptr::null(), || unsafe { g.as_ref() }.map_or(std::ptr::null(), |g| g.assignment.as_ptr()))
+}
+
+/// Borrows the graph as the NUL-terminated `sfcnet-crease-graph` JSON document that
+/// `sfcnet graph` writes (docs/crease-graph.md); valid until `sfcnet_graph_free`.
+///
+/// # Safety
+/// `g` is NULL or live.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_json(g: *const sfcnet_graph) -> *const c_char {
+    // SAFETY: NULL or live, per the contract.
+    shield(std::ptr::null(), || unsafe { g.as_ref() }.map_or(std::ptr::null(), |g| g.json.as_ptr()))
+}
+
+/// Frees a graph; NULL is ignored.
+///
+/// # Safety
+/// `g` is NULL or a pointer from `sfcnet_crease_graph` that was not freed yet.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn sfcnet_graph_free(g: *mut sfcnet_graph) {
+    if !g.is_null() {
+        // SAFETY: the caller passes a live pointer from Box::into_raw.
+        shield((), || drop(unsafe { Box::from_raw(g) }));
     }
 }
 

@@ -9,7 +9,8 @@
 //! every registry operation (`filters.primitives` = `extract_primitives`),
 //! `handoff.reconstruction`, `writers.ply|pcd|xyz` (`filename`, `ascii`), `writers.las`
 //! (`filename`, PDAL's `minor_version` and `scale_x|y|z`, `classify_sharp`) and `writers.png`
-//! (`filename`, `view`, `width`, `height`, `primitives`). In writer file names `{stem}` is replaced by the input file's stem.
+//! (`filename`, `view`, `width`, `height`, `primitives`, `graph`) and `writers.crease_graph`
+//! (`filename` .json or .obj). In writer file names `{stem}` is replaced by the input file's stem.
 //!
 //! Everything is validated before anything runs, with the line and column of the offending
 //! YAML node and the expected type or the valid names. A run keeps every output in a staging
@@ -434,7 +435,8 @@ pub fn parse(text: &str, origin: &str, sets: &[String]) -> Result<Pipeline, Pipe
             let fext = Path::new(&f).extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
             let ok = fext == ext
                 || (ext == "xyz" && ["txt", "pts", "xyzn"].contains(&fext.as_str()))
-                || (ext == "las" && fext == "laz");
+                || (ext == "las" && fext == "laz")
+                || (ext == "crease_graph" && ["json", "obj"].contains(&fext.as_str()));
             if !ok {
                 return Err(at(line, col, format!("`{kind}` expects a .{ext} file name, got `{f}`")));
             }

@@ -74,3 +74,54 @@ fn every_entry_point_gives_the_clis_answer_with_its_defaults() {
         assert_eq!(m, moved, "{name}: consolidated positions differ from the CLI's");
     }
 }
+
+/// The crease graph through the CLI, the library, the registry (`sfcnet filter`), a YAML
+/// pipeline and the C ABI: the same JSON text (compared as text: parsing rounds the last bit of
+/// some numbers), and the same per-point crease index.
+#[test]
+fn every_entry_point_gives_the_clis_crease_graph() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let text = |n: &str| std::fs::read_to_string(p(n)).unwrap();
+    sfcnet(&["graph", "-q", EXAMPLE, "-o", &p("cli.json"), "--ply", &p("cli.ply")]);
+    let cli = text("cli.json");
+    assert!(cli.contains("\"type\": \"segment\""), "{cli}");
+
+    let cloud = read_cloud(Path::new(EXAMPLE), None).unwrap();
+    let det = sfcnet::detect::DetectorConfig::default().build().unwrap();
+    let f = sfcnet::detect::detect_cloud(cloud.positions(), det.as_ref()).unwrap();
+    let g = sfcnet::graph::graph_features(&f, &Default::default()).translated(cloud.origin());
+    assert_eq!(serde_json::to_string_pretty(&g.to_json()).unwrap(), cli, "library");
+
+    let param = format!("filename={}", p("filter.json"));
+    sfcnet(&["filter", "-q", "write_crease_graph", EXAMPLE, "-o", &p("unused.ply"), "--param", &param]);
+    assert_eq!(text("filter.json"), cli, "registry");
+    std::fs::write(
+        p("pipe.yaml"),
+        format!(
+            "pipeline:\n  - {EXAMPLE}\n  - type: filters.crease_graph\n  - type: writers.crease_graph\n    filename: {}\n  - {}\n",
+            p("yaml.json"),
+            p("yaml.ply")
+        ),
+    )
+    .unwrap();
+    sfcnet(&["pipeline", "run", "-q", &p("pipe.yaml")]);
+    assert_eq!(text("yaml.json"), cli, "pipeline");
+    let crease = |n: &str| read_cloud(Path::new(&p(n)), None).unwrap().attribute("crease").unwrap().to_f64();
+    assert_eq!(crease("yaml.ply"), crease("cli.ply"), "pipeline crease index");
+
+    // The C ABI on the same points, as floats: the same document, compact.
+    let xyz: Vec<f32> = cloud.positions().iter().flatten().copied().collect();
+    let mut params = std::mem::MaybeUninit::<sfcnet::ffi::sfcnet_params>::uninit();
+    // SAFETY: a writable params struct; the points are `n` packed triples; the graph is freed.
+    unsafe {
+        assert_eq!(sfcnet::ffi::sfcnet_params_default(params.as_mut_ptr()), sfcnet::ffi::sfcnet_status::SFCNET_OK);
+        let params = params.assume_init();
+        let mut graph = std::ptr::null_mut();
+        let st = sfcnet::ffi::sfcnet_crease_graph(&params, xyz.as_ptr(), cloud.len(), 12, &mut graph);
+        assert_eq!(st, sfcnet::ffi::sfcnet_status::SFCNET_OK);
+        let c = std::ffi::CStr::from_ptr(sfcnet::ffi::sfcnet_graph_json(graph)).to_str().unwrap().to_string();
+        sfcnet::ffi::sfcnet_graph_free(graph);
+        assert_eq!(c, serde_json::to_string(&g.to_json()).unwrap(), "C ABI");
+    }
+}

@@ -294,6 +294,49 @@ int main(void) {
         sfcnet_result_free(l2);
       }
       lp.refine = 1;
+      /* The crease graph of the same box: its twelve edges as segments meeting three by
+         three at its eight corners (within 0.03 of (+-1, +-0.8, +-0.6)); a segment ends at its
+         corners' positions exactly; the per-point indices agree with the inlier counts. */
+      {
+        sfcnet_graph *g = NULL;
+        CHECK(sfcnet_crease_graph(&lp, box, M, 12, &g) == SFCNET_OK && g != NULL);
+        CHECK(sfcnet_graph_curve_count(g) == 12);
+        CHECK(sfcnet_graph_corner_count(g) == 8);
+        size_t inl = 0;
+        for (size_t c = 0; c < sfcnet_graph_curve_count(g); c++) {
+          sfcnet_graph_curve gc;
+          CHECK(sfcnet_graph_curve_get(g, c, &gc) == SFCNET_OK);
+          CHECK(gc.kind == SFCNET_CURVE_SEGMENT);
+          CHECK(gc.start_corner >= 0 && gc.end_corner >= 0);
+          if (gc.start_corner >= 0 && gc.end_corner >= 0) {
+            double p0[3], p1[3];
+            CHECK(sfcnet_graph_corner_position(g, (size_t)gc.start_corner, p0) == SFCNET_OK);
+            CHECK(sfcnet_graph_corner_position(g, (size_t)gc.end_corner, p1) == SFCNET_OK);
+            CHECK(memcmp(p0, gc.start, sizeof p0) == 0 && memcmp(p1, gc.end, sizeof p1) == 0);
+          }
+          inl += gc.inliers;
+        }
+        for (size_t k = 0; k < sfcnet_graph_corner_count(g); k++) {
+          double p[3];
+          CHECK(sfcnet_graph_corner_position(g, k, p) == SFCNET_OK);
+          for (int a = 0; a < 3; a++) CHECK(fabs(fabs(p[a]) - half[a]) < 0.03);
+        }
+        const int64_t *as = sfcnet_graph_assignment(g);
+        size_t assigned = 0;
+        for (size_t i = 0; as && i < M; i++) assigned += as[i] >= 0;
+        CHECK(as != NULL && assigned == inl && assigned > 0);
+        const char *json = sfcnet_graph_json(g);
+        CHECK(json != NULL && strstr(json, "\"format\":\"sfcnet-crease-graph\"") != NULL);
+        sfcnet_graph_curve gc;
+        CHECK(sfcnet_graph_curve_get(g, 12, &gc) == SFCNET_ERROR_INVALID_ARGUMENT);
+        CHECK(sfcnet_graph_curve_get(NULL, 0, &gc) == SFCNET_ERROR_NULL_POINTER);
+        CHECK(sfcnet_graph_corner_position(g, 0, NULL) == SFCNET_ERROR_NULL_POINTER);
+        CHECK(sfcnet_graph_curve_count(NULL) == 0 && sfcnet_graph_json(NULL) == NULL);
+        sfcnet_graph_free(g);
+        sfcnet_graph_free(NULL);
+        sfcnet_graph *bad = NULL;
+        CHECK(sfcnet_crease_graph(&lp, box, 0, 12, &bad) == SFCNET_ERROR_INVALID_ARGUMENT && bad == NULL);
+      }
       /* The same box through files: written as XYZ text (%.9g names every float exactly),
          detected to LAS by sfcnet_detect_file; the same sharp count as from the array. */
       FILE *fx = fopen("test_c_abi_box.xyz", "w");

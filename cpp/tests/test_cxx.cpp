@@ -104,6 +104,24 @@ int main() {
   }
   CHECK(axis_segments >= 12);
   CHECK(prims->assignment().size() == cubev.size() / 3);
+  // The crease graph of the classic detection: the cube's 12 edges as segments meeting three by
+  // three at its 8 corners, within 0.05 of (+-1, +-1, +-1) (the unmoved sharp band lies a row
+  // inside the edges); a segment's ends are its corners' positions.
+  rust::Box<sfcnet::rs::CreaseGraph> graph = sfcnet::creaseGraph(cubev, classic);
+  CHECK(graph->curves().size() == 12);
+  CHECK(graph->corner_positions().size() == 3 * 8);
+  for (std::size_t k = 0; k + 2 < graph->corner_positions().size(); k += 3)
+    for (int a = 0; a < 3; ++a) CHECK(std::fabs(std::fabs(graph->corner_positions()[k + a]) - 1.0) < 0.05);
+  for (const sfcnet::rs::GraphCurve& c : graph->curves()) {
+    CHECK(c.kind == 0 && c.start_corner >= 0 && c.end_corner >= 0);
+    if (c.start_corner < 0 || c.end_corner < 0) continue;
+    for (int a = 0; a < 3; ++a) {
+      CHECK(c.start[a] == graph->corner_positions()[3 * c.start_corner + a]);
+      CHECK(c.end[a] == graph->corner_positions()[3 * c.end_corner + a]);
+    }
+  }
+  CHECK(graph->assignment().size() == cubev.size() / 3);
+  CHECK(std::string(graph->json()).find("\"format\":\"sfcnet-crease-graph\"") != std::string::npos);
   // The hand-off: every point, unit normals pointing out of the cube (the outward direction of
   // a face point is its axis of largest magnitude).
   rust::Box<sfcnet::rs::Handoff> h = sfcnet::handoff(cubev, 0, classic);

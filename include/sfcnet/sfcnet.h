@@ -9,7 +9,8 @@
 #include <stdint.h>
 
 /*
- The version of the C ABI: the layout of `sfcnet_params` and the set of functions. A
+ The version of the C ABI: the layout of `sfcnet_params` and the signatures of its functions
+ (functions are only added within one version, never changed or removed). A
  program checks `sfcnet_abi_version() == SFCNET_ABI_VERSION` to know that the library it
  loaded is the one its header describes.
  */
@@ -89,9 +90,40 @@ typedef enum sfcnet_primitive_kind {
 } sfcnet_primitive_kind;
 
 /*
+ Kinds of crease-graph curves.
+ */
+typedef enum sfcnet_curve_kind {
+  /*
+   A line segment.
+   */
+  SFCNET_CURVE_SEGMENT = 0,
+  /*
+   A circular arc.
+   */
+  SFCNET_CURVE_ARC = 1,
+  /*
+   A full circle.
+   */
+  SFCNET_CURVE_CIRCLE = 2,
+  /*
+   An ellipse or elliptic arc.
+   */
+  SFCNET_CURVE_ELLIPSE = 3,
+  /*
+   A cubic B-spline.
+   */
+  SFCNET_CURVE_BSPLINE = 4,
+} sfcnet_curve_kind;
+
+/*
  A cloud with oriented normals, owned by the caller (free with `sfcnet_cloud_free`).
  */
 typedef struct sfcnet_cloud sfcnet_cloud;
+
+/*
+ A crease graph, owned by the caller (free with `sfcnet_graph_free`).
+ */
+typedef struct sfcnet_graph sfcnet_graph;
 
 /*
  Extracted primitives, owned by the caller (free with `sfcnet_primitives_free`).
@@ -213,6 +245,41 @@ typedef struct sfcnet_primitive {
   double rms;
 } sfcnet_primitive;
 
+/*
+ One crease-graph curve in brief, in the input's coordinates; its full parameters are in the
+ graph's JSON (`sfcnet_graph_json`).
+ */
+typedef struct sfcnet_graph_curve {
+  /*
+   A `sfcnet_curve_kind` value.
+   */
+  uint32_t kind;
+  /*
+   The point at its start (a corner's position when it starts at one).
+   */
+  double start[3];
+  /*
+   The point at its end.
+   */
+  double end[3];
+  /*
+   The corner at its start, −1 for an open end or a closed curve.
+   */
+  int64_t start_corner;
+  /*
+   The corner at its end, −1 for none.
+   */
+  int64_t end_corner;
+  /*
+   Number of inlier points.
+   */
+  size_t inliers;
+  /*
+   Root-mean-square distance of the inliers (input units).
+   */
+  double rms;
+} sfcnet_graph_curve;
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -325,6 +392,80 @@ const int64_t *sfcnet_primitives_assignment(const struct sfcnet_primitives *p);
  `p` is NULL or a pointer from `sfcnet_extract` that was not freed yet.
  */
 void sfcnet_primitives_free(struct sfcnet_primitives *p);
+
+/*
+ Detects, consolidates and builds the crease graph (default settings, as `sfcnet graph`) of
+ `n` points; `*out` receives the graph. Arguments as [`sfcnet_detect`].
+
+ # Safety
+ As for [`sfcnet_detect`]; `out` is writable.
+ */
+enum sfcnet_status sfcnet_crease_graph(const struct sfcnet_params *params,
+                                       const float *xyz,
+                                       size_t n,
+                                       size_t stride_bytes,
+                                       struct sfcnet_graph **out);
+
+/*
+ Number of curves (0 for NULL).
+
+ # Safety
+ `g` is NULL or live.
+ */
+size_t sfcnet_graph_curve_count(const struct sfcnet_graph *g);
+
+/*
+ Number of corners (0 for NULL).
+
+ # Safety
+ `g` is NULL or live.
+ */
+size_t sfcnet_graph_corner_count(const struct sfcnet_graph *g);
+
+/*
+ Copies curve `i` into `*out`.
+
+ # Safety
+ `g` is NULL or live; `out` is NULL or writable.
+ */
+enum sfcnet_status sfcnet_graph_curve_get(const struct sfcnet_graph *g,
+                                          size_t i,
+                                          struct sfcnet_graph_curve *out);
+
+/*
+ Copies the position of corner `i` into `position[0..3]`.
+
+ # Safety
+ `g` is NULL or live; `position` is NULL or points to 3 writable doubles.
+ */
+enum sfcnet_status sfcnet_graph_corner_position(const struct sfcnet_graph *g,
+                                                size_t i,
+                                                double *position);
+
+/*
+ Borrows the per-point curve index (−1 for none), one per input point.
+
+ # Safety
+ `g` is NULL or live.
+ */
+const int64_t *sfcnet_graph_assignment(const struct sfcnet_graph *g);
+
+/*
+ Borrows the graph as the NUL-terminated `sfcnet-crease-graph` JSON document that
+ `sfcnet graph` writes (docs/crease-graph.md); valid until `sfcnet_graph_free`.
+
+ # Safety
+ `g` is NULL or live.
+ */
+const char *sfcnet_graph_json(const struct sfcnet_graph *g);
+
+/*
+ Frees a graph; NULL is ignored.
+
+ # Safety
+ `g` is NULL or a pointer from `sfcnet_crease_graph` that was not freed yet.
+ */
+void sfcnet_graph_free(struct sfcnet_graph *g);
 
 /*
  The reconstruction hand-off: sharp points replaced by their consolidated positions (NaN

@@ -47,6 +47,11 @@ inline rust::Box<rs::Primitives> extract(const std::vector<float>& xyz, const rs
   return rs::extract(xyzSlice(xyz), c, e);
 }
 
+/// The crease graph (curves meeting at shared corners) of packed points, as `sfcnet graph`.
+inline rust::Box<rs::CreaseGraph> creaseGraph(const std::vector<float>& xyz, const rs::Config& c = defaultConfig()) {
+  return rs::crease_graph(xyzSlice(xyz), c);
+}
+
 /// The reconstruction hand-off of packed points, subsampled to `n_points` (0: all).
 inline rust::Box<rs::Handoff> handoff(const std::vector<float>& xyz, std::size_t n_points = 0,
                                       const rs::Config& c = defaultConfig()) {

@@ -4,7 +4,8 @@
 //!    crease direction (the principal axis) and a shape ratio λ₂/λ₁. Where creases meet, a
 //!    neighbourhood holds two or more directions and the ratio rises: points above
 //!    [`JUNCTION_RATIO`] are junction points and link nothing, so creases separate at corners.
-//! 2. Two crease points link when they are within the link radius, their directions agree
+//! 2. Two crease points link when they are within the link radius (at most
+//!    [`LINK_NEIGHBOURS`] nearest), their directions agree
 //!    within [`LINK_ANGLE_DEG`], and each lies within the band tolerance of the other's crease
 //!    line (so parallel creases a band apart do not link). Connected components are chains.
 //! 3. A chain is ordered by geodesic distance along its links from one end (the farther of a
@@ -20,8 +21,11 @@ use std::collections::BinaryHeap;
 use crate::curves::V3;
 use crate::neighbors::NeighborIndex;
 
-/// Neighbours of a point's direction estimate.
-pub const NEIGHBOURS: usize = 16;
+/// Neighbours of a point's direction estimate (within the link radius).
+pub const NEIGHBOURS: usize = 20;
+/// Most neighbours a point links to (within the link radius): consolidated points crowd onto
+/// their crease, so a fixed few nearest can all lie on one side and leave the chain broken.
+pub const LINK_NEIGHBOURS: usize = 64;
 /// λ₂/λ₁ above which a point's neighbourhood is not one crease (a 90° corner's reaches ~0.3
 /// and more; a circle of radius equal to the link radius, ~0.07).
 pub const JUNCTION_RATIO: f64 = 0.12;
@@ -73,7 +77,7 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
     let n = points.len();
     let r2 = (len.radius * len.radius) as f32;
     let nbs: Vec<Vec<u32>> = index
-        .map_knn(points, NEIGHBOURS + 1, |_, nb| nb.iter().filter(|x| x.1 <= r2).map(|x| x.0).collect())
+        .map_knn(points, LINK_NEIGHBOURS + 1, |_, nb| nb.iter().filter(|x| x.1 <= r2).map(|x| x.0).collect())
         .unwrap_or_default();
     if nbs.len() != n {
         return Vec::new();
@@ -85,7 +89,7 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
             if nb.len() < 4 {
                 return None;
             }
-            let q: Vec<V3> = nb.iter().map(|&j| pts[j as usize]).collect();
+            let q: Vec<V3> = nb.iter().take(NEIGHBOURS + 1).map(|&j| pts[j as usize]).collect();
             let (_, cov) = scatter(&q);
             let e = cov.symmetric_eigen();
             let mut order = [0usize, 1, 2];
@@ -132,7 +136,7 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
             continue;
         }
         let dirs = |i: usize| local[i].as_ref().map(|l| l.dir).unwrap_or_default();
-        let Some(chain) = order_chain(&members, &pts, &adj, &dirs, len) else { continue };
+        let Some(chain) = order_chain(&members, &pts, &adj, &dirs) else { continue };
         if chain.closed {
             out.push(chain);
         } else {
@@ -197,32 +201,26 @@ fn farthest(members: &[usize], dist: &std::collections::HashMap<usize, f64>) -> 
     best.0
 }
 
-/// Whether `i` has linked points on both sides along its direction.
-fn two_sided(i: usize, pts: &[V3], adj: &[Vec<(usize, f64)>], dir: &V3, radius: f64) -> bool {
+/// Whether `i` has linked points on both sides along its direction, the shorter side reaching
+/// at least a quarter as far as the longer (relative, because dense consolidated points fill a
+/// neighbourhood of 16 long before the link radius).
+fn two_sided(i: usize, pts: &[V3], adj: &[Vec<(usize, f64)>], dir: &V3) -> bool {
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
     for &(j, _) in &adj[i] {
         let t = (pts[j] - pts[i]).dot(dir);
         lo = lo.min(t);
         hi = hi.max(t);
     }
-    lo < -0.25 * radius && hi > 0.25 * radius
+    (-lo).min(hi) > 0.25 * (-lo).max(hi) && hi > 0.0
 }
 
-fn order_chain(
-    members: &[usize],
-    pts: &[V3],
-    adj: &[Vec<(usize, f64)>],
-    dirs: &dyn Fn(usize) -> V3,
-    len: &Lengths,
-) -> Option<Chain> {
+fn order_chain(members: &[usize], pts: &[V3], adj: &[Vec<(usize, f64)>], dirs: &dyn Fn(usize) -> V3) -> Option<Chain> {
     let mut dist = std::collections::HashMap::new();
     dijkstra(members[0], adj, &mut dist);
     let a = farthest(members, &dist);
     dijkstra(a, adj, &mut dist);
     let b = farthest(members, &dist);
-    let closed = two_sided(a, pts, adj, &dirs(a), len.radius)
-        && two_sided(b, pts, adj, &dirs(b), len.radius)
-        && members.len() >= 12;
+    let closed = two_sided(a, pts, adj, &dirs(a)) && two_sided(b, pts, adj, &dirs(b)) && members.len() >= 12;
     if closed {
         let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
         let (c, x, y, _) = crate::graph::fit::principal(&q);

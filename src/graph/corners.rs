@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, Rotation3, Unit};
 
 use super::chains::UnionFind;
-use super::fit::{Fit, bspline_with_ends, fit_best, param_count};
+use super::fit::{Fit, bspline_with_ends, fit_best, fit_with, param_count};
 use crate::abc::SharpCurve;
 use crate::curves::{CircleArc, EllipseArc, Segment, V3};
 
@@ -47,41 +47,52 @@ fn cost_of(pieces: &[&Piece]) -> f64 {
     pieces.iter().map(|p| p.fit.cost).sum()
 }
 
-/// The points of `a` then `b`, ordered so that `a`'s end `sa` meets `b`'s end `sb`, with
-/// parameters by their projection onto the two curves.
+/// The points of `a` then `b` in order along the joined crease (a piece's members are in order
+/// from its start to its end), `a`'s end `sa` meeting `b`'s end `sb`, with chord-length
+/// parameters.
 fn joined(a: &Piece, sa: usize, b: &Piece, sb: usize, pts: &[V3]) -> (Vec<usize>, Vec<f64>) {
-    let para = |pc: &Piece, flip: bool| -> Vec<(f64, usize)> {
-        let mut v: Vec<(f64, usize)> = pc
-            .members
-            .iter()
-            .map(|&i| {
-                let t = pc.fit.curve.closest(&pts[i]).t;
-                (if flip { 1.0 - t } else { t }, i)
-            })
-            .collect();
-        v.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        v
-    };
-    let (la, lb) = (a.fit.curve.curve().length(), b.fit.curve.curve().length());
-    let gap = (end_of(&a.fit.curve, sa).0 - end_of(&b.fit.curve, sb).0).norm();
-    let total = (la + gap + lb).max(1e-300);
-    let mut idx = Vec::new();
-    let mut par = Vec::new();
-    for (t, i) in para(a, sa == 0) {
-        idx.push(i);
-        par.push(t * la / total);
+    let mut idx: Vec<usize> = if sa == 0 { a.members.iter().rev().copied().collect() } else { a.members.clone() };
+    if sb == 0 {
+        idx.extend(b.members.iter().copied());
+    } else {
+        idx.extend(b.members.iter().rev().copied());
     }
-    for (t, i) in para(b, sb == 1) {
-        idx.push(i);
-        par.push((la + gap + t * lb) / total);
-    }
+    let par = chord_params(&idx, pts);
     (idx, par)
+}
+
+/// Cumulative chord length of points in order (through a 5-point moving average, so noise
+/// across the band does not dominate), normalised to [0, 1].
+pub(crate) fn chord_params(idx: &[usize], pts: &[V3]) -> Vec<f64> {
+    let n = idx.len();
+    let smooth: Vec<V3> = (0..n)
+        .map(|k| {
+            let (lo, hi) = (k.saturating_sub(2), (k + 3).min(n));
+            idx[lo..hi].iter().map(|&i| pts[i]).sum::<V3>() / (hi - lo) as f64
+        })
+        .collect();
+    let mut par = Vec::with_capacity(n);
+    let mut acc = 0.0;
+    for k in 0..n {
+        if k > 0 {
+            acc += (smooth[k] - smooth[k - 1]).norm();
+        }
+        par.push(acc);
+    }
+    let total = acc.max(1e-300);
+    par.iter_mut().for_each(|x| *x /= total);
+    par
 }
 
 /// Merges creases that one gap or one mis-cut broke in two, and closes creases whose two ends
 /// meet, wherever the criterion prefers one curve to two (or a closed curve to an open one).
 pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach: f64) -> Vec<Piece> {
     let cos_cont = CONTINUE_DEG.to_radians().cos();
+    // Pairs already tried and refused, by the identity of their members (a piece's first and
+    // last member and count), so that each pair is fitted once.
+    type Key = (usize, usize, usize);
+    let key = |p: &Piece| -> Key { (p.members[0], p.members[p.members.len() - 1], p.members.len()) };
+    let mut refused: std::collections::HashSet<(Key, usize, Key, usize)> = Default::default();
     loop {
         let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
         for a in 0..pieces.len() {
@@ -113,6 +124,10 @@ pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach
         cands.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2, x.3, x.4).cmp(&(y.1, y.2, y.3, y.4))));
         let mut done = false;
         for (_, a, sa, b, sb) in cands {
+            let tried = (key(&pieces[a]), sa, key(&pieces[b]), sb);
+            if !refused.insert(tried) {
+                continue;
+            }
             if a == b {
                 // Both ends of one crease: try it closed.
                 let q: Vec<V3> = pieces[a].members.iter().map(|&i| pts[i]).collect();
@@ -139,7 +154,9 @@ pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach
             }
             let (idx, par) = joined(&pieces[a], sa, &pieces[b], sb, pts);
             let q: Vec<V3> = idx.iter().map(|&i| pts[i]).collect();
-            if let Some(f) = fit_best(&q, &par, false, sigma)
+            // A free-form union only where a part is free-form already.
+            let free = [&pieces[a], &pieces[b]].iter().any(|p| matches!(p.fit.curve, SharpCurve::BSpline(_)));
+            if let Some(f) = fit_with(&q, &par, false, sigma, free)
                 && f.cost <= cost_of(&[&pieces[a], &pieces[b]])
             {
                 pieces[a] = Piece { fit: f, members: idx };
@@ -181,7 +198,7 @@ pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
     let mut uf = UnionFind::new(ends.len());
     for i in 0..ends.len() {
         for j in i + 1..ends.len() {
-            if ends[i].0 != ends[j].0 && (geo[i].0 - geo[j].0).norm() <= reach {
+            if ends[i].0 != ends[j].0 && meet(&geo[i], &geo[j], reach) {
                 uf.union(i, j);
             }
         }
@@ -200,12 +217,18 @@ pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
         // Drop the farthest end until every end is within reach of the meeting point.
         while g.len() >= 2 {
             let x = meeting_point(&g.iter().map(|&i| geo[i]).collect::<Vec<_>>(), MU);
-            let (far, d) = g
-                .iter()
-                .enumerate()
-                .map(|(k, &i)| (k, (geo[i].0 - x).norm()))
-                .fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-            if d <= reach {
+            // How far each end misses: within reach of the point, or pointing at it from
+            // farther (an acute corner's junction zone is long).
+            let miss = |i: usize| {
+                let (e, d) = geo[i];
+                let w = x - e;
+                let along = w.dot(&d);
+                let aimed = w.norm() <= 2.0 * reach && along > 0.0 && (w - d * along).norm() <= RAY_MISS * reach;
+                if w.norm() <= reach || aimed { 0.0 } else { w.norm() }
+            };
+            let (far, d) =
+                g.iter().enumerate().map(|(k, &i)| (k, miss(i))).fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            if d <= 0.0 {
                 nodes.push(Node { position: x, ends: g.iter().map(|&i| ends[i]).collect(), through: Vec::new() });
                 break;
             }
@@ -213,6 +236,34 @@ pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
         }
     }
     nodes
+}
+
+/// How close (relative to the corner radius) two end rays must pass, and an end's ray the
+/// corner, for ends beyond the corner radius to meet there.
+pub const RAY_MISS: f64 = 0.25;
+
+/// Whether two crease ends meet at one corner: within the corner radius of each other, or within
+/// twice that with their outward rays passing within [`RAY_MISS`] of the radius of each other no
+/// farther than twice the radius ahead of both ends.
+fn meet(a: &(V3, V3), b: &(V3, V3), reach: f64) -> bool {
+    let ((pa, da), (pb, db)) = (a, b);
+    let apart = (pa - pb).norm();
+    if apart <= reach {
+        return true;
+    }
+    if apart > 2.0 * reach {
+        return false;
+    }
+    // Closest points of the lines pa + s·da and pb + t·db.
+    let w = pa - pb;
+    let (bb, d, e) = (da.dot(db), da.dot(&w), db.dot(&w));
+    let den = 1.0 - bb * bb;
+    if den < 1e-6 {
+        return false;
+    }
+    let (s, t) = ((bb * e - d) / den, (e - bb * d) / den);
+    let gap = (pa + da * s - (pb + db * t)).norm();
+    s >= 0.0 && t >= 0.0 && s <= 2.0 * reach && t <= 2.0 * reach && gap <= RAY_MISS * reach
 }
 
 fn g_mean(g: &[usize], geo: &[(V3, V3)]) -> V3 {
@@ -237,6 +288,46 @@ pub(crate) fn drop_debris(pieces: Vec<Piece>, reach: f64) -> Vec<Piece> {
         })
         .collect();
     pieces.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p).collect()
+}
+
+/// How far ahead (in corner radii) an open end may reach a corner it points at.
+pub const AIM_REACH: f64 = 4.0;
+
+/// Open ends that point at a corner that other creases made (the corner within [`AIM_REACH`]
+/// corner radii ahead, missed by at most [`RAY_MISS`] of the radius sideways) join it: where a
+/// detector leaves part of a crease near a corner unlabelled, the crease still ends there.
+pub(crate) fn attach_aimed(pieces: &[Piece], nodes: &mut [Node], reach: f64) {
+    let taken: std::collections::HashSet<(usize, usize)> = nodes.iter().flat_map(|n| n.ends.clone()).collect();
+    for (c, p) in pieces.iter().enumerate() {
+        if !is_open(&p.fit.curve) {
+            continue;
+        }
+        for side in 0..2 {
+            if taken.contains(&(c, side)) {
+                continue;
+            }
+            let (e, d) = end_of(&p.fit.curve, side);
+            let mut best: Option<(f64, usize)> = None;
+            for (k, n) in nodes.iter().enumerate() {
+                if n.ends.iter().any(|x| x.0 == c) || n.through.contains(&c) {
+                    continue;
+                }
+                let w = n.position - e;
+                let along = w.dot(&d);
+                let side_miss = (w - d * along).norm();
+                if along > 0.0
+                    && along <= AIM_REACH * reach
+                    && side_miss <= RAY_MISS * reach
+                    && best.is_none_or(|b| along < b.0)
+                {
+                    best = Some((along, k));
+                }
+            }
+            if let Some((_, k)) = best {
+                nodes[k].ends.push((c, side));
+            }
+        }
+    }
 }
 
 /// T-junctions: an end that no corner took, within `reach` of another crease's interior (at

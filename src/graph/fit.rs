@@ -89,6 +89,24 @@ pub(crate) fn rms_of(curve: &SharpCurve, pts: &[V3]) -> f64 {
     (distances(curve, pts).iter().map(|d| d * d).sum::<f64>() / pts.len() as f64).sqrt()
 }
 
+/// A fit is adequate when 95 % of its points lie within this many noise floors of the curve: a
+/// root-mean-square alone lets one curve run past a short feature (a fillet between two lines)
+/// that only a few points see.
+pub const ADEQUATE_FLOORS: f64 = 3.0;
+/// What an inadequate fit costs on top of its criterion (it is kept only when nothing else is
+/// adequate).
+const INADEQUATE: f64 = 1e6;
+
+/// The criterion of a curve on `pts` with the adequacy penalty, and its RMS.
+fn judged(curve: &SharpCurve, pts: &[V3], sigma: f64) -> (f64, f64) {
+    let mut d = distances(curve, pts);
+    let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len().max(1) as f64).sqrt();
+    let k = ((d.len() as f64 * 0.95).ceil() as usize).clamp(1, d.len().max(1)) - 1;
+    let p95 = if d.is_empty() { 0.0 } else { *d.select_nth_unstable_by(k, f64::total_cmp).1 };
+    let c = cost(pts.len(), rms, sigma, param_count(curve));
+    (if p95 <= ADEQUATE_FLOORS * sigma { c } else { c + INADEQUATE }, rms)
+}
+
 /// Free parameters of a curve, for [`cost`].
 pub(crate) fn param_count(curve: &SharpCurve) -> usize {
     match curve {
@@ -115,6 +133,11 @@ pub(crate) fn param_count(curve: &SharpCurve) -> usize {
 /// in [0, 1]; for a closed crease, the fraction of a turn), under the criterion of the module
 /// docs with noise floor `sigma`. `None` for fewer than 3 points or degenerate input.
 pub(crate) fn fit_best(pts: &[V3], param: &[f64], closed: bool, sigma: f64) -> Option<Fit> {
+    fit_with(pts, param, closed, sigma, true)
+}
+
+/// [`fit_best`], the B-spline considered only when `bspline` is set.
+pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspline: bool) -> Option<Fit> {
     if pts.len() < 3 || pts.len() != param.len() {
         return None;
     }
@@ -128,8 +151,7 @@ pub(crate) fn fit_best(pts: &[V3], param: &[f64], closed: bool, sigma: f64) -> O
         cands.extend(fit_ellipse(pts, &c, closed).map(SharpCurve::Ellipse));
     }
     let consider = |best: &mut Option<Fit>, curve: SharpCurve| {
-        let rms = rms_of(&curve, pts);
-        let c = cost(pts.len(), rms, sigma, param_count(&curve));
+        let (c, rms) = judged(&curve, pts, sigma);
         if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
             *best = Some(Fit { curve, rms, cost: c });
         }
@@ -139,8 +161,11 @@ pub(crate) fn fit_best(pts: &[V3], param: &[f64], closed: bool, sigma: f64) -> O
         consider(&mut best, c);
     }
     // A B-spline only where the analytic types leave error above the noise floor.
-    let above_floor = best.as_ref().is_none_or(|b| b.rms > 1.5 * sigma);
-    if above_floor && let Some(b) = fit_bspline_select(pts, param, closed, sigma) {
+    let above_floor = best.as_ref().is_none_or(|b| b.rms > 1.5 * sigma || b.cost >= INADEQUATE / 2.0);
+    if bspline
+        && above_floor
+        && let Some(b) = fit_bspline_select(pts, param, closed, sigma)
+    {
         consider(&mut best, SharpCurve::BSpline(b));
     }
     best
@@ -151,8 +176,7 @@ fn fit_simple(pts: &[V3], sigma: f64) -> Option<Fit> {
     let mut best: Option<Fit> = None;
     let cands = [fit_segment(pts).map(SharpCurve::Segment), fit_circle(pts, false).map(SharpCurve::Circle)];
     for curve in cands.into_iter().flatten() {
-        let rms = rms_of(&curve, pts);
-        let c = cost(pts.len(), rms, sigma, param_count(&curve));
+        let (c, rms) = judged(&curve, pts, sigma);
         if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
             best = Some(Fit { curve, rms, cost: c });
         }
@@ -161,7 +185,7 @@ fn fit_simple(pts: &[V3], sigma: f64) -> Option<Fit> {
 }
 
 /// Most candidate break points along one chain (the dynamic programme is quadratic in them).
-const MAX_BREAKS: usize = 48;
+const MAX_BREAKS: usize = 24;
 
 /// An open chain cut into segments and arcs where the criterion prefers several curves to one
 /// (a line running tangentially into an arc, as B-rep edges do), by dynamic programming over
@@ -205,12 +229,39 @@ pub(crate) fn segment_chain(pts: &[V3], param: &[f64], sigma: f64, min_points: u
             j = i;
         }
         pieces.reverse();
+        refine_cuts(&mut pieces, pts, sigma, min_points.max(3), stride);
+        let split_cost: f64 = pieces.iter().map(|p| p.2.cost).sum::<f64>().min(split_cost);
         let keep_split = pieces.len() > 1 && whole.as_ref().is_none_or(|w| split_cost < w.cost);
         if keep_split {
             return pieces;
         }
     }
     whole.map(|w| vec![(0, n, w)]).unwrap_or_default()
+}
+
+/// Moves each cut between consecutive pieces to the point within `stride` of it where the two
+/// pieces cost least (the programme's break points lie on a grid).
+fn refine_cuts(pieces: &mut [(usize, usize, Fit)], pts: &[V3], sigma: f64, min_points: usize, stride: usize) {
+    for k in 1..pieces.len() {
+        let (lo, hi) = (pieces[k - 1].0, pieces[k].1);
+        let cut = pieces[k].0;
+        let mut best: Option<(f64, usize, Fit, Fit)> = None;
+        let from = cut.saturating_sub(stride).max(lo + min_points);
+        let to = (cut + stride).min(hi.saturating_sub(min_points));
+        for c in from..=to {
+            let (Some(a), Some(b)) = (fit_simple(&pts[lo..c], sigma), fit_simple(&pts[c..hi], sigma)) else { continue };
+            let total = a.cost + b.cost;
+            if best.as_ref().is_none_or(|x| total < x.0) {
+                best = Some((total, c, a, b));
+            }
+        }
+        if let Some((total, c, a, b)) = best
+            && total < pieces[k - 1].2.cost + pieces[k].2.cost
+        {
+            pieces[k - 1] = (lo, c, a);
+            pieces[k] = (c, hi, b);
+        }
+    }
 }
 
 /// Mean and scatter matrix.

@@ -6,13 +6,16 @@
 //! 2. [`fit`](self#fitting): each chain → a segment, arc or circle, elliptic arc or ellipse, or
 //!    a cubic B-spline, by a stated criterion (fit error against complexity);
 //! 3. [`corners`](self#corners): broken creases merged, corners where two or more ends meet (at
-//!    the least-squares meeting point of their end lines), T-junctions (a segment or arc that
-//!    another crease meets is split there), and every end snapped onto its corner;
+//!    the least-squares meeting point of their end lines), open ends that point at a corner
+//!    joined to it, T-junctions (a segment or arc that another crease meets is split there), and
+//!    every end snapped onto its corner;
 //! 4. the points that no chain took (junction points) join the curve they lie on.
 //!
 //! All lengths default to multiples of the whole cloud's point spacing (median
 //! nearest-neighbour distance), so the defaults follow the sampling, not the shape:
-//! - link radius `2.5 · spacing` (a point's crease neighbourhood, and the reach of a link);
+//! - link radius `2.5 · spacing` (a point's crease neighbourhood, and the reach of a link), or
+//!   1.5 times the median distance of a sharp point to its 6th nearest where the sharp points
+//!   lie sparser along their creases than that;
 //! - band tolerance `max(3 · band, 0.3 · spacing)`, where `band` is the measured thickness of
 //!   the consolidated points (median spread of 8-neighbourhoods across their direction);
 //! - corner radius `2 · link radius` (ends of creases gathered at one corner).
@@ -54,11 +57,13 @@ use crate::curves::V3;
 use crate::neighbors::NeighborIndex;
 use corners::{Node, Piece};
 
-pub use chains::{JUNCTION_RATIO, LINK_ANGLE_DEG, NEIGHBOURS, TURN_DEG};
+pub use chains::{JUNCTION_RATIO, LINK_ANGLE_DEG, LINK_NEIGHBOURS, NEIGHBOURS, TURN_DEG};
 pub use corners::CONTINUE_DEG;
 
 /// Link radius as a multiple of the cloud's point spacing.
 pub const LINK_RADIUS_FACTOR: f64 = 2.5;
+/// Least noise floor of the fit criterion, as a multiple of the cloud's point spacing.
+pub const NOISE_FLOOR_FACTOR: f64 = 0.3;
 /// Corner radius as a multiple of the link radius.
 pub const CORNER_RADIUS_FACTOR: f64 = 2.0;
 
@@ -172,11 +177,29 @@ pub fn point_spacing(points: &[[f32; 3]]) -> f64 {
     crate::extract::median(d)
 }
 
+/// Neighbours that a crease point's neighbourhood should hold at the least.
+pub const MIN_NEIGHBOURS: usize = 6;
+
+/// The default link radius: `2.5 · spacing`, or more where the sharp points lie sparser along
+/// their creases than that holds: 1.5 times the median distance of a sharp point to its
+/// [`MIN_NEIGHBOURS`]-th nearest.
+fn default_radius(points: &[[f32; 3]], spacing: f64) -> f64 {
+    let base = LINK_RADIUS_FACTOR * spacing;
+    let Ok(index) = NeighborIndex::new(points) else { return base };
+    if points.len() <= MIN_NEIGHBOURS {
+        return base;
+    }
+    let d = index
+        .map_knn(points, MIN_NEIGHBOURS + 1, |_, nb| nb.last().map_or(0.0, |x| (x.1 as f64).sqrt()))
+        .unwrap_or_default();
+    base.max(1.5 * crate::extract::median(d))
+}
+
 /// The crease graph of `points`, the consolidated sharp points of a cloud whose point spacing
 /// is `spacing` (see [`point_spacing`]; the defaults scale with it). Deterministic.
 pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> CreaseGraph {
     let n = points.len();
-    let radius = params.link_radius.map_or(LINK_RADIUS_FACTOR * spacing, |r| r as f64);
+    let radius = params.link_radius.map_or_else(|| default_radius(points, spacing), |r| r as f64);
     let reach = params.corner_radius.map_or(CORNER_RADIUS_FACTOR * radius, |r| r as f64);
     let empty = CreaseGraph {
         corners: Vec::new(),
@@ -190,9 +213,11 @@ pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> 
     }
     let Ok(index) = NeighborIndex::new(points) else { return empty };
     let (_, band) = crate::extract::spacing_and_band(points, &index);
-    // Fits closer than a tenth of the point spacing are perfect for every purpose; without this
-    // floor, noise-free points would split curves over rounding-level misfits.
-    let sigma = band.max(0.1 * spacing).max(1e-6 * radius);
+    // The noise floor of the fit criterion: the band's own thickness, but at least
+    // NOISE_FLOOR_FACTOR times the point spacing. Consolidated points stray from their crease
+    // by more over a whole crease (a slight bow) than across a neighbourhood, and a floor at
+    // the local thickness alone would cut a straight edge in two to follow that bow.
+    let sigma = band.max(NOISE_FLOOR_FACTOR * spacing).max(1e-6 * radius);
     let len = chains::Lengths { radius, tau: (3.0 * band).max(0.3 * spacing), min_points: params.min_points.max(3) };
     let pts: Vec<V3> = points.iter().map(v3).collect();
     let mut pieces: Vec<Piece> = Vec::new();
@@ -209,6 +234,7 @@ pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> 
     pieces = corners::merge_broken(pieces, &pts, sigma, 2.0 * reach);
     pieces = corners::drop_debris(pieces, reach);
     let mut nodes = corners::cluster_corners(&pieces, reach);
+    corners::attach_aimed(&pieces, &mut nodes, reach);
     corners::t_junctions(&mut pieces, &mut nodes, &pts, reach, sigma);
     assemble(pieces, &nodes, &pts, len.tau, radius, reach)
 }
@@ -333,7 +359,75 @@ fn input_positions(f: &crate::detect::Features) -> Vec<[f32; 3]> {
     f.consolidated.iter().zip(&f.detection.displacement).map(|(p, d)| [p[0] - d[0], p[1] - d[1], p[2] - d[2]]).collect()
 }
 
+/// A curve in brief, as the C and C++ APIs hand it over (the full parameters are in the JSON).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CurveSummary {
+    /// Its type.
+    pub kind: CurveKind,
+    /// The point at its start (for a closed curve, where it starts and ends).
+    pub start: [f64; 3],
+    /// The point at its end.
+    pub end: [f64; 3],
+    /// The corners at its start and end, −1 for none (as the C and C++ APIs count).
+    pub ends: [i64; 2],
+    /// Number of inliers.
+    pub inliers: usize,
+    /// Root-mean-square distance of the inliers.
+    pub rms: f64,
+}
+
 impl CreaseGraph {
+    /// Every curve in brief; a start or end at a corner is the corner's position.
+    pub fn summaries(&self) -> Vec<CurveSummary> {
+        self.curves
+            .iter()
+            .map(|c| {
+                let at = |side: usize| -> [f64; 3] {
+                    match c.ends[side] {
+                        Some(k) => self.corners[k].position,
+                        None => {
+                            let p = c.curve.curve().point(side as f64);
+                            [p.x, p.y, p.z]
+                        }
+                    }
+                };
+                let end = |e: Option<usize>| e.map_or(-1, |k| k as i64);
+                CurveSummary {
+                    kind: c.kind(),
+                    start: at(0),
+                    end: at(1),
+                    ends: [end(c.ends[0]), end(c.ends[1])],
+                    inliers: c.inliers.len(),
+                    rms: c.rms,
+                }
+            })
+            .collect()
+    }
+
+    /// What the C and C++ APIs hand over: the curves in brief, the corner positions, the
+    /// per-point curve index (−1 for none) and the JSON document (compact).
+    pub fn brief(&self) -> (Vec<CurveSummary>, Vec<[f64; 3]>, Vec<i64>, String) {
+        let assignment = self.assignment.iter().map(|a| a.map_or(-1, |c| c as i64)).collect();
+        let corners = self.corners.iter().map(|c| c.position).collect();
+        (self.summaries(), corners, assignment, self.to_json().to_string())
+    }
+
+    /// The graph with its point indices mapped through `map` (inliers and assignment index the
+    /// points given; after this, the points of a larger cloud of `n` points that `map` indexes).
+    pub fn reindexed(mut self, map: &[usize], n: usize) -> CreaseGraph {
+        for c in &mut self.curves {
+            for i in &mut c.inliers {
+                *i = map[*i];
+            }
+        }
+        let mut assignment = vec![None; n];
+        for (j, a) in self.assignment.iter().enumerate() {
+            assignment[map[j]] = *a;
+        }
+        self.assignment = assignment;
+        self
+    }
+
     /// The graph under `x ↦ f(x)`, a similarity that scales lengths by `scale` (normalised frame
     /// to input units, or local frame to file coordinates).
     pub fn mapped(&self, f: impl Fn(V3) -> V3, scale: f64) -> CreaseGraph {
@@ -354,12 +448,35 @@ impl CreaseGraph {
             .iter()
             .map(|c| Crease { curve: c.curve.normalized(&center, 1.0 / scale), rms: c.rms * scale, ..c.clone() })
             .collect();
-        CreaseGraph {
+        let mut g = CreaseGraph {
             corners,
             curves,
             assignment: self.assignment.clone(),
             link_radius: self.link_radius * scale,
             corner_radius: self.corner_radius * scale,
+        };
+        g.resnap();
+        g
+    }
+
+    /// Puts the ends of segments and B-splines back exactly on their corners (a map of curve
+    /// and corner alike rounds them differently).
+    fn resnap(&mut self) {
+        for c in &mut self.curves {
+            let at = |e: Option<usize>| e.map(|k| V3::from(self.corners[k].position));
+            let (t0, t1) = (at(c.ends[0]), at(c.ends[1]));
+            match &mut c.curve {
+                SharpCurve::Segment(s) => {
+                    s.a = t0.unwrap_or(s.a);
+                    s.b = t1.unwrap_or(s.b);
+                }
+                SharpCurve::BSpline(b) => {
+                    if let Some(snapped) = fit::bspline_with_ends(b, t0, t1) {
+                        *b = snapped;
+                    }
+                }
+                _ => {}
+            }
         }
     }
 
