@@ -3,14 +3,18 @@
 //! 1. Each point's neighbourhood (its [`NEIGHBOURS`] nearest within the link radius) gives a
 //!    crease direction (the principal axis) and a shape ratio λ₂/λ₁. Where creases meet, a
 //!    neighbourhood holds two or more directions and the ratio rises: points above
-//!    [`JUNCTION_RATIO`] are junction points and link nothing, so creases separate at corners.
+//!    [`JUNCTION_RATIO`] are junction points and link nothing, so creases separate at corners,
+//!    unless one circle of radius at least [`MIN_ARC_RADIUS`] link radii explains them within
+//!    half the band tolerance (a small hole's rim bends as much within a neighbourhood).
 //! 2. Two crease points link when they are within the link radius (at most
-//!    [`LINK_NEIGHBOURS`] nearest), their directions agree
-//!    within [`LINK_ANGLE_DEG`], and each lies within the band tolerance of the other's crease
-//!    line (so parallel creases a band apart do not link). Connected components are chains.
+//!    [`LINK_NEIGHBOURS`] nearest), each one's crease (its line, or its arc) predicts the other's
+//!    direction within [`LINK_ANGLE_DEG`], and each lies within the band tolerance of the
+//!    other's crease (so parallel creases a band apart do not link). Connected components are
+//!    chains.
 //! 3. A chain is ordered by geodesic distance along its links from one end (the farther of a
 //!    double sweep); it is closed when neither sweep end is an end (both have links on both
-//!    sides), and a closed chain is ordered by angle about its centroid.
+//!    sides) and its points go all the way round their centroid, and a closed chain is ordered by
+//!    angle about its centroid.
 //! 4. An open chain is cut where it turns by more than [`TURN_DEG`] both over a window of two
 //!    link radii and over one: a corner turns as much over either window, a smooth bend half
 //!    as much over the shorter.
@@ -29,6 +33,9 @@ pub const LINK_NEIGHBOURS: usize = 64;
 /// λ₂/λ₁ above which a point's neighbourhood is not one crease (a 90° corner's reaches ~0.3
 /// and more; a circle of radius equal to the link radius, ~0.07).
 pub const JUNCTION_RATIO: f64 = 0.12;
+/// Smallest radius, as a multiple of the link radius, of an arc that keeps a neighbourhood
+/// above the junction ratio a crease (smaller circles are corners at this sampling).
+pub const MIN_ARC_RADIUS: f64 = 0.5;
 /// Largest angle between the directions of two linked points.
 pub const LINK_ANGLE_DEG: f64 = 25.0;
 /// Turning angle that cuts a chain (see the module docs).
@@ -59,6 +66,31 @@ pub(crate) struct Lengths {
 struct Local {
     dir: V3,
     junction: bool,
+    /// The neighbourhood's circle (centre, unit normal, radius) where it is one tight arc.
+    arc: Option<(V3, V3, f64)>,
+}
+
+impl Local {
+    /// The crease direction this neighbourhood predicts at `q`: its tangent there on an arc,
+    /// else its principal direction.
+    fn dir_at(&self, q: &V3) -> V3 {
+        match self.arc {
+            Some((c, n, _)) => n.cross(&(q - c)).try_normalize(1e-12).unwrap_or(self.dir),
+            None => self.dir,
+        }
+    }
+
+    /// Distance of `q` from the crease this neighbourhood predicts through `p`.
+    fn off(&self, q: &V3, p: &V3) -> f64 {
+        match self.arc {
+            Some((c, n, r)) => {
+                let w = q - c;
+                let h = w.dot(&n);
+                ((w - n * h).norm() - r).hypot(h)
+            }
+            None => off_line(q, p, &self.dir),
+        }
+    }
 }
 
 fn v3(p: &[f32; 3]) -> V3 {
@@ -96,7 +128,25 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
             order.sort_by(|&a, &b| e.eigenvalues[b].total_cmp(&e.eigenvalues[a]));
             let (l1, l2) = (e.eigenvalues[order[0]].max(0.0), e.eigenvalues[order[1]].max(0.0));
             let dir: V3 = e.eigenvectors.column(order[0]).normalize();
-            Some(Local { dir, junction: l1 <= 0.0 || l2 / l1 > JUNCTION_RATIO })
+            if l1 > 0.0 && l2 / l1 <= JUNCTION_RATIO {
+                return Some(Local { dir, junction: false, arc: None });
+            }
+            // A tight arc (a small hole's rim) spreads its neighbourhood as a corner does; it
+            // stays a crease point when one circle explains the neighbourhood within the band.
+            let arc = crate::extract::fit_circle_parts(&q, 10.0 * len.radius).filter(|&(c, n, r)| {
+                let rms = (q
+                    .iter()
+                    .map(|p| {
+                        let w = p - c;
+                        let h = w.dot(&n);
+                        ((w - n * h).norm() - r).powi(2) + h * h
+                    })
+                    .sum::<f64>()
+                    / q.len() as f64)
+                    .sqrt();
+                r >= MIN_ARC_RADIUS * len.radius && rms <= 0.5 * len.tau
+            });
+            Some(Local { dir, junction: arc.is_none(), arc })
         })
         .collect();
     let is_crease = |i: usize| local[i].as_ref().is_some_and(|l| !l.junction);
@@ -107,16 +157,18 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
         if !is_crease(i) {
             continue;
         }
-        let di = local[i].as_ref().map(|l| l.dir).unwrap_or_default();
+        let Some(li) = local[i].as_ref() else { continue };
         for &j in &nbs[i] {
             let j = j as usize;
             if j <= i || !is_crease(j) {
                 continue;
             }
-            let dj = local[j].as_ref().map(|l| l.dir).unwrap_or_default();
-            if di.dot(&dj).abs() < cos_link
-                || off_line(&pts[j], &pts[i], &di) > len.tau
-                || off_line(&pts[i], &pts[j], &dj) > len.tau
+            let Some(lj) = local[j].as_ref() else { continue };
+            // Each neighbourhood's crease (line or arc) predicts the other point and its direction.
+            if li.dir_at(&pts[j]).dot(&lj.dir).abs() < cos_link
+                || lj.dir_at(&pts[i]).dot(&li.dir).abs() < cos_link
+                || li.off(&pts[j], &pts[i]) > len.tau
+                || lj.off(&pts[i], &pts[j]) > len.tau
             {
                 continue;
             }
