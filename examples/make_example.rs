@@ -7,8 +7,8 @@
 use std::path::Path;
 
 use sfcnet::PointCloud;
+use sfcnet::geometry::shapes::{example_part, sample_union};
 use sfcnet::io::{WriteOptions, write_cloud};
-use sfcnet::shapes::{example_part, sample_union};
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();

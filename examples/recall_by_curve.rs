@@ -1,5 +1,5 @@
 //! Diagnostic: for each model of an ABC-format folder, the points within `d_max` of a sharp
-//! curve, with the index of that curve (in the order `sfcnet::abc::load` keeps the sharp
+//! curve, with the index of that curve (in the order `sfcnet::groundtruth::abc::load` keeps the sharp
 //! curves), their distance, whether the embedded model labels them sharp, and its score. CSV on stdout;
 //! `benches/recall_by_curve.py` joins it with each curve's dihedral angle from the mesh.
 //!
@@ -10,8 +10,8 @@ use std::path::Path;
 use nalgebra::Vector3;
 use sfcnet::detect::Detector;
 use sfcnet::detect::classic::ClassicDetector;
+use sfcnet::detect::learned::LearnedDetector;
 use sfcnet::eval::{EvalParams, prepare};
-use sfcnet::learned::LearnedDetector;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -20,9 +20,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let passes: usize = args.get(2).map_or(Ok(1), |a| a.parse())?;
     let det: Box<dyn Detector> = match args.get(3).map(String::as_str) {
         Some("classic") => Box::new(ClassicDetector::default()),
-        Some(m) => {
-            Box::new(LearnedDetector::from_file(Path::new(m), sfcnet::learned::device("flex")?)?.with_passes(passes)?)
-        }
+        Some(m) => Box::new(
+            LearnedDetector::from_file(Path::new(m), sfcnet::detect::learned::device("flex")?)?.with_passes(passes)?,
+        ),
         None => Box::new(LearnedDetector::embedded()?.with_passes(passes)?),
     };
     let params = EvalParams::default();
@@ -35,7 +35,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (i, obj) in objs.iter().take(n).enumerate() {
         let stem = obj.file_stem().and_then(|s| s.to_str()).ok_or("bad file name")?;
         let yml = obj.with_file_name(format!("{stem}_features.yml"));
-        let gt = sfcnet::abc::load(obj, &yml)?;
+        let gt = sfcnet::groundtruth::abc::load(obj, &yml)?;
         let p = prepare(obj, &gt, i, &params)?;
         let f = sfcnet::detect::detect_cloud(&p.points, det.as_ref())?;
         for (j, q) in p.points.iter().enumerate() {

@@ -7,10 +7,10 @@
 
 use std::path::PathBuf;
 
-use sfcnet::abc::{find_models, load};
 use sfcnet::detect::classic::{Threshold, surface_variation_scores, threshold_for};
+use sfcnet::eval::metrics::{label_metrics, mean};
 use sfcnet::eval::{EvalParams, prepare};
-use sfcnet::metrics::{label_metrics, mean};
+use sfcnet::groundtruth::abc::{find_models, load};
 
 fn main() {
     let dir: PathBuf = std::env::args().nth(1).unwrap_or_else(|| "data/val".into()).into();

@@ -12,10 +12,10 @@ use std::path::Path;
 
 use arbitrary::Arbitrary;
 use sfcnet::PointCloud;
+use sfcnet::detect::learned::LearnedDetector;
 use sfcnet::detect::{ClassicDetector, Detector, detect_cloud};
-use sfcnet::ffi::*;
+use sfcnet::frontends::ffi::*;
 use sfcnet::io::{PcdEncoding, PlyEncoding};
-use sfcnet::learned::LearnedDetector;
 
 /// A target's body on raw bytes.
 pub type Body = fn(&[u8]);
@@ -136,8 +136,8 @@ pub fn abc_features(data: &[u8]) {
         [1, 3, 5],
         [3, 7, 5],
     ];
-    let mesh = sfcnet::mesh::TriMesh { vertices, triangles, normals: None };
-    if let Ok(gt) = sfcnet::abc::from_parts(mesh, text, Path::new("fuzz_features.yml")) {
+    let mesh = sfcnet::geometry::mesh::TriMesh { vertices, triangles, normals: None };
+    if let Ok(gt) = sfcnet::groundtruth::abc::from_parts(mesh, text, Path::new("fuzz_features.yml")) {
         // Every accepted curve answers a closest-point query with finite numbers.
         let q = nalgebra::Vector3::new(0.3, 0.2, 0.9);
         for c in &gt.curves {
@@ -152,7 +152,7 @@ pub fn abc_features(data: &[u8]) {
 /// reaches the metadata and the tensors behind it.
 pub fn model(data: &[u8]) {
     thread_local! {
-        static DEVICE: sfcnet::learned::Device = sfcnet::learned::device("flex").expect("the flex backend");
+        static DEVICE: sfcnet::detect::learned::Device = sfcnet::detect::learned::device("flex").expect("the flex backend");
     }
     let mut fixed = data.to_vec();
     if fixed.len() >= 16 {
@@ -161,24 +161,25 @@ pub fn model(data: &[u8]) {
         fixed[n..].copy_from_slice(&crc.to_le_bytes());
     }
     DEVICE.with(|d| {
-        let _ = sfcnet::learned::file::from_bytes(data, "fuzz.sfm", d);
-        let _ = sfcnet::learned::file::from_bytes(&fixed, "fuzz.sfm", d);
+        let _ = sfcnet::detect::learned::file::from_bytes(data, "fuzz.sfm", d);
+        let _ = sfcnet::detect::learned::file::from_bytes(&fixed, "fuzz.sfm", d);
     });
 }
 
 /// MeshLab filter scripts: a parsed script writes back to one that parses to the same steps.
 pub fn mlx(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(steps) = sfcnet::mlx::parse(text, "fuzz.mlx") {
-        let again = sfcnet::mlx::parse(&sfcnet::mlx::write(&steps), "written.mlx").expect("a written script parses");
+    if let Ok(steps) = sfcnet::frontends::mlx::parse(text, "fuzz.mlx") {
+        let again = sfcnet::frontends::mlx::parse(&sfcnet::frontends::mlx::write(&steps), "written.mlx")
+            .expect("a written script parses");
         assert_eq!(again, steps, "a script changed through a write and a parse");
     }
 }
 
 fn pipeline(data: &[u8], origin: &str) {
     let Ok(text) = std::str::from_utf8(data) else { return };
-    if let Ok(p) = sfcnet::pipeline::parse(text, origin, &[]) {
-        let _ = sfcnet::pipeline::jobs(&p);
+    if let Ok(p) = sfcnet::frontends::pipeline::parse(text, origin, &[]) {
+        let _ = sfcnet::frontends::pipeline::jobs(&p);
     }
 }
 

@@ -19,14 +19,20 @@ cargo fmt --all -- --check
 # release (burn's features change with `ndarray`, and each other set rebuilt all of burn).
 features=ndarray
 
+# The library without the CLI's feature compiles none of the binary's own dependencies.
+say "library dependencies (cargo tree --no-default-features)"
+if cargo tree --locked --no-default-features -e normal --depth 1 --prefix none | grep -Eq '^(clap|mimalloc|libc) '; then
+  echo "the library depends on a binary-only crate"; exit 1
+fi
+
 say "cargo clippy"
 cargo clippy --locked --all-targets --features "$features" -- -D warnings
 
 # The native layer first: its PCL tool is needed by a Rust cross-check test.
 say "native build (CMake)"
-cmake -S cpp -B target/cpp-build -DCMAKE_BUILD_TYPE=Release -DSFCNET_CARGO_FEATURES="$features"
+cmake -S . -B target/cpp-build -DCMAKE_BUILD_TYPE=Release -DBUILD_TESTING=ON -DSFCNET_CARGO_FEATURES="$features"
 cmake --build target/cpp-build -j2
-export SFCNET_PCL_RANSAC="$PWD/target/cpp-build/ransac_pcl"
+export SFCNET_PCL_RANSAC="$PWD/target/cpp-build/bin/ransac_pcl"
 
 # The outside peer of the evaluation (CGAL's VCM), a separate program kept with the benchmarks.
 say "CGAL VCM harness (benches/cgal_vcm)"
@@ -98,12 +104,12 @@ PY
 # a bad free in PCL's own code, not ours.
 say "native tests under ASan + UBSan"
 san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
-cmake -S cpp -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
+cmake -S . -B target/cpp-asan -DCMAKE_BUILD_TYPE=Debug -DBUILD_TESTING=ON -DCMAKE_C_FLAGS="$san" -DCMAKE_CXX_FLAGS="$san" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DSFCNET_CARGO_FEATURES="$features"
 cmake --build target/cpp-asan -j2 --target test_c_abi test_cxx test_threads test_pcl_filters
-ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_c_abi
-ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_cxx
-ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_threads
-ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/test_pcl_filters --gtest_filter=-Reconstruction.*
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/bin/test_c_abi
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/bin/test_cxx
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/bin/test_threads
+ASAN_OPTIONS=detect_leaks=1 target/cpp-asan/bin/test_pcl_filters --gtest_filter=-Reconstruction.*
 
 say "all tests passed"

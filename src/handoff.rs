@@ -15,9 +15,9 @@ use std::collections::BinaryHeap;
 
 use nalgebra::Matrix3;
 
-use crate::cloud::{Attribute, CloudError, PointCloud};
 use crate::detect::Features;
-use crate::neighbors::{NeighborError, NeighborIndex, farthest_point_sampling};
+use crate::geometry::cloud::{Attribute, CloudError, PointCloud};
+use crate::geometry::neighbors::{NeighborError, NeighborIndex, farthest_point_sampling};
 
 /// Unit PCA normals (smallest-eigenvalue direction of each point's k-neighbourhood covariance),
 /// unoriented.

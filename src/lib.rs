@@ -4,8 +4,24 @@
 //! gets a sharp/smooth label and a sharpness score, and every sharp point a displacement that
 //! moves it onto its crease.
 //!
-//! The crate follows the data flow, one module per stage:
-//! [`io`] (read) → [`normalize`] → [`neighbors`] → [`detect`] → [`consolidate`] → write.
+//! The crate follows the data flow read → normalise → neighbourhoods → detect → consolidate →
+//! extract → hand off → write, one home per stage (the table below).
+//!
+//! ## Where each stage lives
+//!
+//! | stage | module |
+//! |---|---|
+//! | read and write files (PLY, PCD, XYZ, OBJ, LAS/LAZ, E57) | [`io`] |
+//! | the cloud, meshes, the [-1,1]^3 frame, neighbourhoods, curves | [`geometry`] |
+//! | detect (classic and learned) and consolidate | [`detect`] |
+//! | extract primitives and the crease graph | [`extract`] |
+//! | hand off to surface reconstruction | [`handoff`] |
+//! | the annotated output cloud and pictures | [`output`] |
+//! | ground truth: ABC models, generators, virtual scanner, oracle | [`groundtruth`] |
+//! | metrics and the evaluation tables | [`eval`] |
+//! | registry, MeshLab scripts, pipelines, C ABI, C++ API | [`frontends`] |
+//!
+//! `docs/architecture.md` has the same map with the files.
 //!
 //! ```
 //! use sfcnet::{detect::{detect_cloud, ClassicDetector}, PointCloud};
@@ -20,41 +36,35 @@
 //! ```
 #![warn(missing_docs)]
 
-pub mod abc;
-pub mod cloud;
-pub mod consolidate;
-pub mod curves;
-pub mod cxx_bridge;
 pub mod detect;
 pub mod eval;
 pub mod extract;
-pub mod ffi;
-pub mod graph;
+pub mod frontends;
+pub mod geometry;
+pub mod groundtruth;
 pub mod handoff;
 pub mod io;
-pub mod learned;
-pub mod mesh;
-pub mod metrics;
-pub mod mlx;
-pub mod neighbors;
-pub mod normalize;
-pub mod ops;
-pub mod oracle;
 pub mod output;
-pub mod pipeline;
 pub mod progress;
-pub mod render;
-pub mod sampling;
-pub mod scan;
-pub mod shapes;
-pub mod synth;
 
-pub use cloud::{Attribute, PointCloud, Scalar};
-pub use normalize::Normalization;
+pub use geometry::cloud::{Attribute, PointCloud, Scalar};
+pub use geometry::normalize::Normalization;
 
 use thiserror::Error;
 
-/// Any sfcnet error.
+/// Any sfcnet error: every module's own error type converts into it with `?`, so code that
+/// calls several stages (the C++ API, a user's tool) returns one type.
+///
+/// ```no_run
+/// fn run() -> sfcnet::Result<()> {
+///     let cloud = sfcnet::io::read_cloud("scan.pcd".as_ref(), None)?;
+///     let detector = sfcnet::detect::DetectorConfig::default().build()?;
+///     let features = sfcnet::detect::detect_cloud(cloud.positions(), detector.as_ref())?;
+///     let annotated = sfcnet::output::annotate(&cloud, &features)?;
+///     sfcnet::io::write_cloud("scan_features.ply".as_ref(), &annotated, None, Default::default())?;
+///     Ok(())
+/// }
+/// ```
 #[derive(Debug, Error)]
 pub enum Error {
     /// Reading or writing a file.
@@ -62,16 +72,63 @@ pub enum Error {
     Io(#[from] io::IoError),
     /// An inconsistent cloud.
     #[error(transparent)]
-    Cloud(#[from] cloud::CloudError),
+    Cloud(#[from] geometry::cloud::CloudError),
     /// Normalisation.
     #[error(transparent)]
-    Normalize(#[from] normalize::NormalizeError),
+    Normalize(#[from] geometry::normalize::NormalizeError),
     /// Neighbourhood queries.
     #[error(transparent)]
-    Neighbors(#[from] neighbors::NeighborError),
+    Neighbors(#[from] geometry::neighbors::NeighborError),
+    /// A B-spline's definition.
+    #[error(transparent)]
+    BSpline(#[from] geometry::curves::BSplineError),
     /// Detection.
     #[error(transparent)]
     Detect(#[from] detect::DetectError),
+    /// A detector's configuration.
+    #[error(transparent)]
+    Config(#[from] detect::ConfigError),
+    /// Features read back from a file's attributes or detected.
+    #[error(transparent)]
+    Features(#[from] detect::FeaturesError),
+    /// The learned detector or its model file.
+    #[error(transparent)]
+    Learned(#[from] detect::learned::LearnedError),
+    /// Writing a detection's results.
+    #[error(transparent)]
+    Output(#[from] output::DetectFileError),
+    /// A picture.
+    #[error(transparent)]
+    Render(#[from] output::render::RenderError),
+    /// The reconstruction hand-off.
+    #[error(transparent)]
+    Handoff(#[from] handoff::HandoffError),
+    /// ABC-format ground truth.
+    #[error(transparent)]
+    Abc(#[from] groundtruth::abc::AbcError),
+    /// The virtual scanner.
+    #[error(transparent)]
+    Scan(#[from] groundtruth::scan::ScanError),
+    /// An evaluation.
+    #[error(transparent)]
+    Eval(#[from] eval::EvalError),
+    /// A registry operation.
+    #[error(transparent)]
+    Op(#[from] frontends::ops::OpError),
+    /// A MeshLab script.
+    #[error(transparent)]
+    Mlx(#[from] frontends::mlx::MlxError),
+    /// A pipeline.
+    #[error(transparent)]
+    Pipeline(#[from] frontends::pipeline::PipelineError),
+    /// An argument of a front end (the C++ API's inputs and options), named as the caller wrote it.
+    #[error("{name}: {reason}")]
+    Argument {
+        /// The argument, as the front end names it (`xyz`, `config.k`).
+        name: String,
+        /// What is wrong with it.
+        reason: String,
+    },
 }
 
 /// Result with [`Error`].

@@ -4,15 +4,15 @@
 use std::f64::consts::{FRAC_PI_2, TAU};
 use std::path::{Path, PathBuf};
 
-use sfcnet::abc::{AbcError, SharpCurve, find_models, load};
-use sfcnet::curves::V3;
+use sfcnet::geometry::curves::V3;
+use sfcnet::groundtruth::abc::{AbcError, SharpCurve, find_models, load};
 
 fn fixture(name: &str) -> (PathBuf, PathBuf) {
     let d = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     (d.join(format!("{name}.obj")), d.join(format!("{name}_features.yml")))
 }
 
-fn vertex(m: &sfcnet::mesh::TriMesh, i: usize) -> V3 {
+fn vertex(m: &sfcnet::geometry::mesh::TriMesh, i: usize) -> V3 {
     let p = m.vertices[i];
     V3::new(p[0] as f64, p[1] as f64, p[2] as f64)
 }

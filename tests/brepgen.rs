@@ -10,7 +10,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use sfcnet::abc::audit::{AuditConfig, audit_files};
+use sfcnet::groundtruth::abc::audit::{AuditConfig, audit_files};
 
 fn generator() -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/brepgen/brepgen.py")
@@ -40,7 +40,7 @@ fn brep_parts_load_pass_the_audit_and_depend_only_on_seed_and_index() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     generate(&a, 5, 0, 24);
-    let models = sfcnet::abc::find_models(&a).unwrap();
+    let models = sfcnet::groundtruth::abc::find_models(&a).unwrap();
     assert_eq!(models.len(), 24);
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(a.join("brep_summary.json")).unwrap()).unwrap();
@@ -51,7 +51,7 @@ fn brep_parts_load_pass_the_audit_and_depend_only_on_seed_and_index() {
         let audit = audit_files(obj, yml, &AuditConfig::default()).unwrap();
         assert!(audit.passed(), "{}: {audit:?}", obj.display());
         assert_eq!(audit.unmeasured_curves, 0, "{}", obj.display());
-        let gt = sfcnet::abc::load(obj, yml).unwrap();
+        let gt = sfcnet::groundtruth::abc::load(obj, yml).unwrap();
         assert!(gt.unsupported.is_empty(), "{}: {:?}", obj.display(), gt.unsupported);
         assert_eq!(gt.curves.len(), audit.sharp_curves);
         assert!(!gt.curves.is_empty());

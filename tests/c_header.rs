@@ -1,4 +1,4 @@
-//! The committed C header must be exactly what cbindgen generates from `src/ffi.rs`.
+//! The committed C header must be exactly what cbindgen generates from `src/frontends/ffi.rs`.
 
 use std::path::Path;
 
@@ -9,9 +9,9 @@ fn committed_header_matches_the_rust_side() {
     let mut generated = Vec::new();
     cbindgen::Builder::new()
         .with_config(config)
-        .with_src(root.join("src/ffi.rs"))
+        .with_src(root.join("src/frontends/ffi.rs"))
         .generate()
-        .expect("cbindgen parses src/ffi.rs")
+        .expect("cbindgen parses src/frontends/ffi.rs")
         .write(&mut generated);
     let generated = String::from_utf8(generated).expect("utf-8 header");
     let path = root.join("include/sfcnet/sfcnet.h");

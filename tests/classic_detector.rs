@@ -2,7 +2,7 @@
 
 use sfcnet::detect::classic::{Threshold, surface_variation_scores, threshold_for};
 use sfcnet::detect::{ClassicDetector, ClassicParams, DetectError, Detector, detect_cloud};
-use sfcnet::shapes::{Solid, sample_union};
+use sfcnet::geometry::shapes::{Solid, sample_union};
 
 /// Distance from p to the nearest edge of the cube [-1,1]^3: on a face where |p_a| = 1, the
 /// distance to that face's boundary edges is 1 - max over the other two |p_b|.

@@ -521,8 +521,8 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
         .output()
         .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    let dev = sfcnet::learned::device("flex").unwrap();
-    let (_, meta) = sfcnet::learned::file::load(&out, &dev).unwrap();
+    let dev = sfcnet::detect::learned::device("flex").unwrap();
+    let (_, meta) = sfcnet::detect::learned::file::load(&out, &dev).unwrap();
     let c = meta.config;
     assert_eq!((c.voxel, c.k, c.k_query, c.k_ctx), (0.05, 12, 6, 20));
     assert_eq!((c.widths.channels, c.widths.query), (16, 24));
@@ -540,7 +540,7 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
         .output()
         .unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-    let (_, meta) = sfcnet::learned::file::load(&tuned, &dev).unwrap();
+    let (_, meta) = sfcnet::detect::learned::file::load(&tuned, &dev).unwrap();
     assert_eq!((meta.config.voxel, meta.config.k_query, meta.config.widths), (0.05, 10, c.widths));
     // Out-of-range values are refused before any work, naming the option's field.
     let init = out.to_str().unwrap();

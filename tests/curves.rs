@@ -4,7 +4,7 @@ use std::f64::consts::{PI, TAU};
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::curves::{BSpline, BSplineError, CircleArc, Curve, EllipseArc, Segment, V3};
+use sfcnet::geometry::curves::{BSpline, BSplineError, CircleArc, Curve, EllipseArc, Segment, V3};
 
 fn rand_v(rng: &mut ChaCha8Rng, s: f64) -> V3 {
     V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s))

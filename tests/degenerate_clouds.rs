@@ -5,8 +5,8 @@
 //! the classic detector refuses fewer than 3 points and marks some points of the volume grids,
 //! the learned one marks 50 of the 500 collinear points; all else is answered all smooth.)
 
+use sfcnet::detect::learned::LearnedDetector;
 use sfcnet::detect::{ClassicDetector, Detector, detect_cloud};
-use sfcnet::learned::LearnedDetector;
 
 fn grid(n: usize) -> Vec<[f32; 3]> {
     (0..n).map(|i| [(i % 7) as f32, (i / 7 % 5) as f32, (i / 35) as f32 * 0.5]).collect()

@@ -90,7 +90,7 @@ fn every_entry_point_gives_the_clis_crease_graph() {
     let cloud = read_cloud(Path::new(EXAMPLE), None).unwrap();
     let det = sfcnet::detect::DetectorConfig::default().build().unwrap();
     let f = sfcnet::detect::detect_cloud(cloud.positions(), det.as_ref()).unwrap();
-    let g = sfcnet::graph::graph_features(&f, &Default::default()).translated(cloud.origin());
+    let g = sfcnet::extract::graph::graph_features(&f, &Default::default()).translated(cloud.origin());
     assert_eq!(serde_json::to_string_pretty(&g.to_json()).unwrap(), cli, "library");
 
     let param = format!("filename={}", p("filter.json"));
@@ -112,16 +112,20 @@ fn every_entry_point_gives_the_clis_crease_graph() {
 
     // The C ABI on the same points, as floats: the same document, compact.
     let xyz: Vec<f32> = cloud.positions().iter().flatten().copied().collect();
-    let mut params = std::mem::MaybeUninit::<sfcnet::ffi::sfcnet_params>::uninit();
+    let mut params = std::mem::MaybeUninit::<sfcnet::frontends::ffi::sfcnet_params>::uninit();
     // SAFETY: a writable params struct; the points are `n` packed triples; the graph is freed.
     unsafe {
-        assert_eq!(sfcnet::ffi::sfcnet_params_default(params.as_mut_ptr()), sfcnet::ffi::sfcnet_status::SFCNET_OK);
+        assert_eq!(
+            sfcnet::frontends::ffi::sfcnet_params_default(params.as_mut_ptr()),
+            sfcnet::frontends::ffi::sfcnet_status::SFCNET_OK
+        );
         let params = params.assume_init();
         let mut graph = std::ptr::null_mut();
-        let st = sfcnet::ffi::sfcnet_crease_graph(&params, xyz.as_ptr(), cloud.len(), 12, &mut graph);
-        assert_eq!(st, sfcnet::ffi::sfcnet_status::SFCNET_OK);
-        let c = std::ffi::CStr::from_ptr(sfcnet::ffi::sfcnet_graph_json(graph)).to_str().unwrap().to_string();
-        sfcnet::ffi::sfcnet_graph_free(graph);
+        let st = sfcnet::frontends::ffi::sfcnet_crease_graph(&params, xyz.as_ptr(), cloud.len(), 12, &mut graph);
+        assert_eq!(st, sfcnet::frontends::ffi::sfcnet_status::SFCNET_OK);
+        let c =
+            std::ffi::CStr::from_ptr(sfcnet::frontends::ffi::sfcnet_graph_json(graph)).to_str().unwrap().to_string();
+        sfcnet::frontends::ffi::sfcnet_graph_free(graph);
         assert_eq!(c, serde_json::to_string(&g.to_json()).unwrap(), "C ABI");
     }
 }

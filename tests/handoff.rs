@@ -1,9 +1,9 @@
 //! Normal estimation and whole-cloud orientation on closed parts whose true normals are known.
 
+use sfcnet::geometry::shapes::{Solid, sample_union};
+use sfcnet::groundtruth::sampling::sample_mesh_with_normals;
+use sfcnet::groundtruth::synth::{SynthParams, generate, model_seed};
 use sfcnet::handoff::{estimate_normals, orient_normals};
-use sfcnet::sampling::sample_mesh_with_normals;
-use sfcnet::shapes::{Solid, sample_union};
-use sfcnet::synth::{SynthParams, generate, model_seed};
 
 fn agreement(est: &[[f32; 3]], truth: &[[f32; 3]]) -> f64 {
     let ok = est.iter().zip(truth).filter(|(a, b)| a[0] * b[0] + a[1] * b[1] + a[2] * b[2] > 0.0).count();

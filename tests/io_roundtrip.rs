@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use sfcnet::PointCloud;
-use sfcnet::cloud::{Attribute, Grid, Scalar};
+use sfcnet::geometry::cloud::{Attribute, Grid, Scalar};
 use sfcnet::io::{Format, WriteOptions, read_cloud, read_mesh, write_cloud};
 
 fn tmp() -> tempfile::TempDir {

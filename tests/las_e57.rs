@@ -6,7 +6,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use sfcnet::cloud::{Attribute, PointCloud, Scalar};
+use sfcnet::geometry::cloud::{Attribute, PointCloud, Scalar};
 use sfcnet::io::{Format, LasWriteOptions, WriteOptions, read_cloud, read_e57, read_las, write_cloud, write_las};
 
 /// A box surface of `n` points, side `size`, centred at `centre`, in f64 file coordinates.

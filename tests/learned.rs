@@ -5,10 +5,10 @@
 use burn::tensor::{Device, Int, Tensor, TensorData};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::learned::file::{self, ModelMeta};
-use sfcnet::learned::input::{index_tensor, infer, infer_pass, positions_tensor};
-use sfcnet::learned::network::{EdgeConv, gather_max};
-use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, SfcNet, device};
+use sfcnet::detect::learned::file::{self, ModelMeta};
+use sfcnet::detect::learned::input::{index_tensor, infer, infer_pass, positions_tensor};
+use sfcnet::detect::learned::network::{EdgeConv, gather_max};
+use sfcnet::detect::learned::{Backbone, LearnedDetector, ModelConfig, SfcNet, device};
 
 fn backends() -> Vec<Device> {
     let mut v = vec![device("flex").unwrap()];
@@ -108,8 +108,8 @@ fn several_passes_average_the_single_passes() {
 
 #[test]
 fn shape_features_match_hand_computed_planes_and_creases() {
-    use sfcnet::learned::graph::Graph;
-    use sfcnet::learned::input::{SHAPE_FEATURES, shape_features};
+    use sfcnet::detect::learned::graph::Graph;
+    use sfcnet::detect::learned::input::{SHAPE_FEATURES, shape_features};
     // A tilted plane through the origin, normal n: every neighbourhood's normal outer product
     // is n nᵀ (off-diagonals ×√2) and both eigenvalue ratios of a flat patch are 0 and > 0.
     let n = nalgebra::Vector3::new(1.0f32, 2.0, 2.0) / 3.0;
@@ -276,12 +276,12 @@ fn a_training_step_moves_every_layer() {
     // `is_require_grad`, true only for leaves), so a step trained the query layer and heads and
     // left the backbone as initialised. One step must change the backbone's descriptors too.
     use burn::module::Module;
-    use sfcnet::learned::graph::Graph;
-    use sfcnet::learned::train::{TrainConfig, training_step};
+    use sfcnet::detect::learned::graph::Graph;
+    use sfcnet::detect::learned::train::{TrainConfig, training_step};
     let dev = device("flex").unwrap();
     let ad = dev.clone().autodiff();
     let (pts, dist) = noisy_box(3000, 12);
-    let lab = sfcnet::oracle::Labels {
+    let lab = sfcnet::groundtruth::oracle::Labels {
         sharp: dist.iter().map(|&d| d <= 0.03).collect(),
         displacement: vec![[0.0; 3]; pts.len()],
         distance: dist.clone(),
@@ -289,7 +289,7 @@ fn a_training_step_moves_every_layer() {
     let cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
     let net = SfcNet::new(false, &cfg.model.widths, 4, &ad);
     let descriptors = |net: &SfcNet| {
-        let (input, _) = sfcnet::learned::input::subsample_input(&pts, &cfg.model).unwrap();
+        let (input, _) = sfcnet::detect::learned::input::subsample_input(&pts, &cfg.model).unwrap();
         let t = input.tensors(&[], &Graph { k: 1, idx: Vec::new() }, &dev);
         host(net.descriptors(&t, cfg.model.k, cfg.model.k_ctx, cfg.model.k_patch))
     };
@@ -458,7 +458,7 @@ fn short_run(
     stop_after: Option<usize>,
     resume: bool,
     dev: &Device,
-) -> sfcnet::learned::input::RawOutput {
+) -> sfcnet::detect::learned::input::RawOutput {
     short_run_with(dir, stop_after, resume, dev, |_| {}).unwrap();
     let (net, meta) = file::load(&dir.join("m.sfm.ckpt/net.sfm"), dev).unwrap();
     infer(&net, &meta.config, &box_cloud(3000, 4), usize::MAX, 1, dev).unwrap()
@@ -470,9 +470,9 @@ fn short_run_with(
     stop_after: Option<usize>,
     resume: bool,
     dev: &Device,
-    tweak: impl Fn(&mut sfcnet::learned::train::TrainConfig),
-) -> Result<(), sfcnet::learned::LearnedError> {
-    use sfcnet::learned::train::{TrainConfig, TrainRun, train};
+    tweak: impl Fn(&mut sfcnet::detect::learned::train::TrainConfig),
+) -> Result<(), sfcnet::detect::learned::LearnedError> {
+    use sfcnet::detect::learned::train::{TrainConfig, TrainRun, train};
     let data = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     let mut cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
     cfg.epochs = 2;
@@ -642,7 +642,7 @@ fn short_run_recording(
     dev: &Device,
     field: &str,
     value: serde_json::Value,
-    tweak: impl Fn(&mut sfcnet::learned::train::TrainConfig),
+    tweak: impl Fn(&mut sfcnet::detect::learned::train::TrainConfig),
 ) -> Vec<f32> {
     let d = tempfile::tempdir().unwrap();
     short_run_with(d.path(), None, false, dev, tweak).unwrap();
@@ -710,7 +710,7 @@ fn training_defaults_are_the_shipped_models_architecture() {
 
 #[test]
 fn embedded_model_finds_and_consolidates_box_edges() {
-    let Some(_) = sfcnet::learned::EMBEDDED_MODEL else {
+    let Some(_) = sfcnet::detect::learned::EMBEDDED_MODEL else {
         panic!("this build has no embedded model (models/sfcnet-dgcnn.sfm)");
     };
     let (pts, dist) = noisy_box(20_000, 8);
@@ -733,7 +733,7 @@ fn embedded_model_finds_and_consolidates_box_edges() {
 
 #[test]
 fn pass_rotations_are_proper_and_spread() {
-    use sfcnet::learned::input::pass_rotation;
+    use sfcnet::detect::learned::input::pass_rotation;
     assert_eq!(pass_rotation(0), nalgebra::Matrix3::identity());
     let rots: Vec<_> = (1..=8).map(pass_rotation).collect();
     for (p, r) in rots.iter().enumerate() {
@@ -809,10 +809,11 @@ fn same_part_at_two_densities_gets_the_same_creases() {
     let dir = tempfile::tempdir().unwrap();
     let mut gaps = Vec::new();
     for i in 0..3 {
-        let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, i), &Default::default());
-        sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
+        let model =
+            sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(3, i), &Default::default());
+        sfcnet::groundtruth::synth::write::write_model(&model, dir.path(), "m").unwrap();
         let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
-        let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+        let gt = sfcnet::groundtruth::abc::load(&obj, &yml).unwrap();
         let f1 = |n: usize| {
             let params = sfcnet::eval::EvalParams { points: n, ..Default::default() };
             let p = sfcnet::eval::prepare(&obj, &gt, i, &params).unwrap();
@@ -832,15 +833,16 @@ fn refinement_labels_the_band_better_than_the_probability_alone() {
     // parts; docs/results.md measures 200), and its consolidated points must not lie farther from
     // the true curves (PtF).
     let on = LearnedDetector::embedded().unwrap();
-    assert_eq!(on.refinement(), Some(sfcnet::learned::refine::Refinement::default()));
+    assert_eq!(on.refinement(), Some(sfcnet::detect::learned::refine::Refinement::default()));
     let off = LearnedDetector::embedded().unwrap().with_refinement(None).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let (mut f1, mut ptf) = ([0.0f64; 2], [0.0f64; 2]);
     for i in 0..4 {
-        let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, i), &Default::default());
-        sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
+        let model =
+            sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(3, i), &Default::default());
+        sfcnet::groundtruth::synth::write::write_model(&model, dir.path(), "m").unwrap();
         let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
-        let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+        let gt = sfcnet::groundtruth::abc::load(&obj, &yml).unwrap();
         let p = sfcnet::eval::prepare(&obj, &gt, i, &Default::default()).unwrap();
         for (k, det) in [&off, &on].into_iter().enumerate() {
             let f = sfcnet::detect::detect_cloud(&p.points, det).unwrap();
@@ -901,11 +903,11 @@ fn gather_max_gradient_goes_to_the_first_maximal_neighbour() {
 fn two_view_training_is_the_loss_of_the_two_pass_mean() {
     // The loss a `views = 2` step reports, against the same loss computed by hand from the two
     // inference passes (`infer_pass` 0 and 1, the default call's views) of the same weights.
-    use sfcnet::learned::train::{TrainConfig, draw_cloud, training_step};
-    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(1, 0), &Default::default());
+    use sfcnet::detect::learned::train::{TrainConfig, draw_cloud, training_step};
+    let model = sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(1, 0), &Default::default());
     let dir = tempfile::tempdir().unwrap();
-    sfcnet::synth::write::write_model(&model, dir.path(), "m").unwrap();
-    let gt = sfcnet::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).unwrap();
+    sfcnet::groundtruth::synth::write::write_model(&model, dir.path(), "m").unwrap();
+    let gt = sfcnet::groundtruth::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).unwrap();
     let (gt, _) = gt.normalized().unwrap();
     let mc = ModelConfig::new(Backbone::Dgcnn);
     let mut c = TrainConfig::new(mc);
@@ -953,16 +955,17 @@ fn two_view_training_is_the_loss_of_the_two_pass_mean() {
 
 #[test]
 fn the_host_pass_is_the_burn_pass() {
-    use sfcnet::learned::graph::SubsampleIndex;
-    use sfcnet::learned::host::HostNet;
-    use sfcnet::learned::input::subsample_input;
+    use sfcnet::detect::learned::graph::SubsampleIndex;
+    use sfcnet::detect::learned::host::HostNet;
+    use sfcnet::detect::learned::input::subsample_input;
     // The shipped model (trained weights, so activations of realistic size), a fresh network
     // of its shape, and one without shape features (the first layer sees positions only).
     let bytes = std::fs::read(concat!(env!("CARGO_MANIFEST_DIR"), "/models/sfcnet-dgcnn.sfm")).unwrap();
     for dev in backends() {
         let (trained, meta) = file::from_bytes(&bytes, "shipped", &dev).unwrap();
         let cfg = meta.config;
-        let plain = ModelConfig { widths: sfcnet::learned::Widths { shape_features: false, ..cfg.widths }, ..cfg };
+        let plain =
+            ModelConfig { widths: sfcnet::detect::learned::Widths { shape_features: false, ..cfg.widths }, ..cfg };
         let cases = [
             (trained, cfg),
             (SfcNet::new(false, &cfg.widths, 0, &dev), cfg),

@@ -3,8 +3,8 @@
 use std::path::Path;
 
 use sfcnet::detect::{ClassicDetector, ClassicParams, Detector, Threshold};
+use sfcnet::eval::metrics::{LabelMetrics, label_metrics, mean};
 use sfcnet::eval::{EvalParams, evaluate};
-use sfcnet::metrics::{LabelMetrics, label_metrics, mean};
 
 #[test]
 fn label_metrics_by_hand() {
@@ -43,10 +43,10 @@ fn a_method_that_predicts_nothing_is_reported_not_a_crash() {
 
 #[test]
 fn primitive_matching_by_hand() {
-    use sfcnet::abc::SharpCurve;
-    use sfcnet::curves::{CircleArc, Segment, V3};
     use sfcnet::eval::score_primitives;
     use sfcnet::extract::Primitive;
+    use sfcnet::geometry::curves::SharpCurve;
+    use sfcnet::geometry::curves::{CircleArc, Segment, V3};
     let curves = vec![
         SharpCurve::Segment(Segment { a: V3::new(0.0, 0.0, 0.0), b: V3::new(1.0, 0.0, 0.0) }),
         SharpCurve::Circle(CircleArc::full(V3::new(0.0, 0.0, 1.0), 0.5, V3::x(), V3::y())),
@@ -96,7 +96,7 @@ fn ptf_parts_and_distance_bins_by_brute_force() {
     use sfcnet::eval::{DISTANCE_BINS, prepare, score};
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     let (obj, yml) = (dir.join("cube.obj"), dir.join("cube_features.yml"));
-    let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+    let gt = sfcnet::groundtruth::abc::load(&obj, &yml).unwrap();
     let params = EvalParams { points: 4000, noise: 0.02, ..Default::default() };
     let p = prepare(&obj, &gt, 0, &params).unwrap();
     let d: Vec<f64> = p.points.iter().map(cube_edge_distance).collect();
@@ -140,7 +140,7 @@ fn false_positives_on_a_non_sharp_seam_by_brute_force() {
     // z = ±1 and a non-sharp seam along x = 1, y = 0.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/abc");
     let (obj, yml) = (dir.join("cylinder.obj"), dir.join("cylinder_features.yml"));
-    let gt = sfcnet::abc::load(&obj, &yml).unwrap();
+    let gt = sfcnet::groundtruth::abc::load(&obj, &yml).unwrap();
     let p = prepare(&obj, &gt, 0, &EvalParams { points: 5000, ..Default::default() }).unwrap();
     let f = |q: &[f32; 3]| q.map(|c| c as f64);
     let rim = |q: [f64; 3]| {

@@ -41,9 +41,9 @@ fn example_script_equals_filters_and_library() {
     let via_script = read_cloud(&c, None).unwrap();
     assert!(via_script == read_cloud(&b, None).unwrap(), "script and filters differ");
     // Entry point 3: the library.
-    let steps = sfcnet::mlx::parse(&std::fs::read_to_string(SCRIPT).unwrap(), "example").unwrap();
+    let steps = sfcnet::frontends::mlx::parse(&std::fs::read_to_string(SCRIPT).unwrap(), "example").unwrap();
     assert_eq!(steps.iter().map(|s| s.op.name).collect::<Vec<_>>(), ["extract_primitives", "consolidate"]);
-    let lib = sfcnet::mlx::run(&steps, &read_cloud(std::path::Path::new(EXAMPLE), None).unwrap()).unwrap();
+    let lib = sfcnet::frontends::mlx::run(&steps, &read_cloud(std::path::Path::new(EXAMPLE), None).unwrap()).unwrap();
     assert_eq!(lib.len(), 3000);
     assert!(lib.positions() == via_script.positions(), "library and CLI differ");
 }
@@ -60,8 +60,8 @@ fn meshlab_layout_is_read() {
  </filter>
 </FilterScript>
 "#;
-    let steps = sfcnet::mlx::parse(text, "m.mlx").unwrap();
-    use sfcnet::ops::Value;
+    let steps = sfcnet::frontends::mlx::parse(text, "m.mlx").unwrap();
+    use sfcnet::frontends::ops::Value;
     assert_eq!(
         steps[0].values,
         vec![

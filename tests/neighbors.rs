@@ -2,7 +2,7 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::neighbors::{NeighborError, NeighborIndex, farthest_point_sampling};
+use sfcnet::geometry::neighbors::{NeighborError, NeighborIndex, farthest_point_sampling};
 
 fn random_points(n: usize, seed: u64) -> Vec<[f32; 3]> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -4,8 +4,8 @@
 use std::process::Command;
 
 use sfcnet::PointCloud;
+use sfcnet::frontends::ops::{OpError, Value, find, registry, resolve, run};
 use sfcnet::io::read_cloud;
-use sfcnet::ops::{OpError, Value, find, registry, resolve, run};
 
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/data/part.ply");
 
@@ -134,7 +134,7 @@ fn extract_and_resample_through_the_registry_match_sfcnet_extract() {
 
 #[test]
 fn lengths_positions_and_crop_by_hand() {
-    use sfcnet::ops::Value;
+    use sfcnet::frontends::ops::Value;
     let op = find("subsample").unwrap();
     let spec = op.params.iter().find(|p| p.name == "voxel").unwrap();
     assert_eq!(spec.parse("subsample", "2.5%").unwrap(), Value::Length { value: 2.5, percent: true });
@@ -224,7 +224,7 @@ fn consolidate_reuses_the_features_a_detected_cloud_carries() {
 #[test]
 fn arguments_of_the_wrong_type_fail_loudly() {
     let values = vec![("k", Value::Float(2.0)), ("points", Value::Int(-3))];
-    let a = sfcnet::ops::Args::new("sharp_features", &values);
+    let a = sfcnet::frontends::ops::Args::new("sharp_features", &values);
     let e = a.int("k").unwrap_err();
     assert!(e.contains("`k`") && e.contains("not an integer"), "{e}");
     assert!(a.int("kk").unwrap_err().contains("not declared by `sharp_features`"));

@@ -6,11 +6,11 @@ use std::path::Path;
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use sfcnet::abc::{SharpCurve, load};
-use sfcnet::curves::{BSpline, CircleArc, EllipseArc, Segment, V3};
-use sfcnet::metrics::{CHAMFER_SPACING, chamfer, curve_samples, ptf};
-use sfcnet::oracle::{CurveIndex, INDEX_SPACING, add_noise, label};
-use sfcnet::sampling::sample_mesh;
+use sfcnet::eval::metrics::{CHAMFER_SPACING, chamfer, curve_samples, ptf};
+use sfcnet::geometry::curves::{BSpline, CircleArc, EllipseArc, Segment, V3};
+use sfcnet::groundtruth::abc::{SharpCurve, load};
+use sfcnet::groundtruth::oracle::{CurveIndex, INDEX_SPACING, add_noise, label};
+use sfcnet::groundtruth::sampling::sample_mesh;
 
 fn rv(rng: &mut ChaCha8Rng, s: f64) -> V3 {
     V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s))

@@ -170,7 +170,7 @@ fn published_schema_is_the_registry_schema_and_accepts_the_examples() {
     let committed: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(format!("{ROOT}/docs/pipeline.schema.json")).unwrap()).unwrap();
     assert!(
-        committed == sfcnet::pipeline::json_schema(),
+        committed == sfcnet::frontends::pipeline::json_schema(),
         "docs/pipeline.schema.json is stale: run `sfcnet pipeline schema > docs/pipeline.schema.json`"
     );
     let have =
@@ -204,11 +204,11 @@ except jsonschema.ValidationError:
 }
 
 /// A stage as (type, tag, input, values), for comparing two spellings.
-type StageSummary = (String, String, Option<usize>, Vec<(&'static str, sfcnet::ops::Value)>);
+type StageSummary = (String, String, Option<usize>, Vec<(&'static str, sfcnet::frontends::ops::Value)>);
 
 /// The stages of a pipeline, summarised.
 fn stages(text: &str, origin: &str) -> Vec<StageSummary> {
-    let p = sfcnet::pipeline::parse(text, origin, &[]).unwrap_or_else(|e| panic!("{origin}: {e}"));
+    let p = sfcnet::frontends::pipeline::parse(text, origin, &[]).unwrap_or_else(|e| panic!("{origin}: {e}"));
     p.stages.into_iter().map(|s| (s.kind, s.tag, s.input, s.values)).collect()
 }
 
@@ -252,7 +252,7 @@ pipeline:
     assert_eq!((got[0].0.as_str(), got[2].0.as_str()), ("readers.ply", "writers.pcd"));
     assert_eq!(got[1].3, want[1].3);
     // Mistakes in the new forms are placed and explained like the others.
-    let err = |t: &str| sfcnet::pipeline::parse(t, "p.yaml", &[]).unwrap_err().to_string();
+    let err = |t: &str| sfcnet::frontends::pipeline::parse(t, "p.yaml", &[]).unwrap_err().to_string();
     let e = err("pipeline:\n  - in.ply\n  - mid.ply\n  - out.ply\n");
     assert!(e.contains("p.yaml:3:") && e.contains("first stage or a writer as the last"), "{e}");
     let e = err("pipeline:\n  - in.ply\n  - type: filters.sharp_features\n    k: 16\n    options: {k: 8}\n");

@@ -3,9 +3,9 @@
 
 use std::collections::{HashMap, HashSet};
 
-use sfcnet::abc::load;
-use sfcnet::curves::V3;
-use sfcnet::synth::{Model, SynthParams, generate, model_seed, write::write_model};
+use sfcnet::geometry::curves::V3;
+use sfcnet::groundtruth::abc::load;
+use sfcnet::groundtruth::synth::{Model, SynthParams, generate, model_seed, write::write_model};
 
 const MODELS: usize = 60;
 
@@ -196,7 +196,7 @@ fn crowded_parts_are_valid_and_put_creases_closer_together() {
         for i in 0..40 {
             let m = generate(model_seed(13, i), params);
             assert!(
-                sfcnet::synth::is_valid(&m, params.sharp_angle_deg),
+                sfcnet::groundtruth::synth::is_valid(&m, params.sharp_angle_deg),
                 "model {i} (crowded: {}) is not valid",
                 params.crowded
             );

@@ -1,9 +1,12 @@
-# Out-of-tree consumers of an installed sfcnet: configure with
+# Consumers of sfcnet: out of tree against an installed package,
 #   cmake -S cpp/examples -B build -DCMAKE_PREFIX_PATH=/where/sfcnet/is/installed
+# or in the tree with -DSFCNET_BUILD_EXAMPLES=ON at the root.
 cmake_minimum_required(VERSION 3.19)
 project(sfcnet_examples LANGUAGES C CXX)
 
-find_package(sfcnet 0.2 REQUIRED)
+if(NOT TARGET sfcnet::sfcnet)
+  find_package(sfcnet 0.2 REQUIRED)
+endif()
 
 add_executable(detect_c detect.c)
 target_link_libraries(detect_c PRIVATE sfcnet::sfcnet)

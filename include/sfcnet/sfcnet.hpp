@@ -1,4 +1,4 @@
-/* sfcnet's C++ API: the cxx bridge (namespace sfcnet::rs, generated from src/cxx_bridge.rs)
+/* sfcnet's C++ API: the cxx bridge (namespace sfcnet::rs, generated from src/frontends/cxx_bridge.rs)
  * and a few conveniences. Every result is owned by a rust::Box (RAII); every failure throws
  * rust::Error (a std::exception) whose what() is the library's message. The PCL layer
  * (sfcnet/pcl/...) is built on it. C programs use sfcnet/sfcnet.h instead. */
@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "rust/cxx.h"
-#include "sfcnet/src/cxx_bridge.rs.h"
+#include "sfcnet/src/frontends/cxx_bridge.rs.h"
 
 namespace sfcnet {
 

@@ -16,7 +16,7 @@
 use nalgebra::Matrix3;
 
 use super::{DetectError, Detection, Detector};
-use crate::neighbors::NeighborIndex;
+use crate::geometry::neighbors::NeighborIndex;
 
 /// How scores become labels.
 #[derive(Debug, Clone, Copy, PartialEq)]

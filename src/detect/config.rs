@@ -17,7 +17,7 @@ use std::path::PathBuf;
 use thiserror::Error;
 
 use super::{ClassicDetector, ClassicParams, Detector, Threshold, classic};
-use crate::learned::{self, LearnedDetector, LearnedError, refine::Refinement};
+use crate::detect::learned::{self, LearnedDetector, LearnedError, refine::Refinement};
 
 /// Which detector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -1,18 +1,20 @@
 //! Sharp-feature detectors and the interface they share.
 //!
-//! A [`Detector`] works in the normalised frame (see [`crate::normalize`]): it receives points in
+//! A [`Detector`] works in the normalised frame (see [`crate::geometry::normalize`]): it receives points in
 //! [-1,1]^3 and returns, per point, a sharp label, a sharpness score in [0,1] and a displacement
 //! towards the crease (zero for detectors that do not displace). [`detect_cloud`] wraps any
 //! detector so that callers pass and receive the user's own coordinates.
 
 pub mod classic;
 pub mod config;
+pub mod consolidate;
+pub mod learned;
 
 use thiserror::Error;
 
-use crate::consolidate::consolidate;
-use crate::neighbors::NeighborError;
-use crate::normalize::{Normalization, NormalizeError};
+use crate::detect::consolidate::consolidate;
+use crate::geometry::neighbors::NeighborError;
+use crate::geometry::normalize::{Normalization, NormalizeError};
 
 pub use classic::{ClassicDetector, ClassicParams, Threshold};
 pub use config::{ConfigError, DetectorConfig, Method, ModelSource, Thinning};

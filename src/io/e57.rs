@@ -13,7 +13,7 @@ use std::path::Path;
 use e57::{CartesianCoordinate, E57Reader};
 
 use super::IoError;
-use crate::cloud::{Attribute, PointCloud, Scalar};
+use crate::geometry::cloud::{Attribute, PointCloud, Scalar};
 
 /// What reading an E57 file found, per scan.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -162,7 +162,7 @@ fn encode(name: &str, scalar: Scalar, col: &[f32]) -> Attribute {
     Attribute::from_le_bytes(name, scalar, data).unwrap_or_else(|| Attribute::from_f32(name, col))
 }
 
-fn into_cloud(cols: Columns, several: bool) -> Result<PointCloud, crate::cloud::CloudError> {
+fn into_cloud(cols: Columns, several: bool) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
     let mut cloud = PointCloud::from_world(&cols.world, None)?;
     drop(cols.world);
     if let Some(v) = cols.intensity {

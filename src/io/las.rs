@@ -19,7 +19,7 @@ use las::point::Format as LasFormat;
 use las::{Builder, PointDataBuilder, Reader, Transform, Vector, Version, Vlr, Writer};
 
 use super::IoError;
-use crate::cloud::{Attribute, PointCloud, Quantization, Scalar};
+use crate::geometry::cloud::{Attribute, PointCloud, Quantization, Scalar};
 
 /// The attribute names that a LAS reader gives the standard fields, and that the writer maps
 /// back: `intensity` (u16), `return_number`, `number_of_returns`, `classification` (u8),
@@ -429,7 +429,7 @@ fn guard<T>(path: &Path, at: &str, f: impl FnOnce() -> las::Result<T>) -> Result
 }
 
 /// Local f32 positions about the grid-snapped centre of the integer coordinates.
-fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, crate::cloud::CloudError> {
+fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
     let (mut lo, mut hi) = (ints[0], ints[0]);
     for p in ints {
         for a in 0..3 {
@@ -440,7 +440,7 @@ fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, 
     let world = |a: usize, n: f64| grid.offset[a] + grid.scale[a] * n;
     let lo_w: [f64; 3] = std::array::from_fn(|a| world(a, lo[a] as f64));
     let hi_w: [f64; 3] = std::array::from_fn(|a| world(a, hi[a] as f64));
-    let origin = crate::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid));
+    let origin = crate::geometry::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid));
     let local = ints.iter().map(|p| std::array::from_fn(|a| (world(a, p[a] as f64) - origin[a]) as f32)).collect();
     let mut cloud = PointCloud::try_new(local)?;
     cloud.set_origin(origin)?;
@@ -534,14 +534,18 @@ impl Columns {
         }
     }
 
-    fn into_cloud(self, mut cloud: PointCloud, extra: &[ExtraDim]) -> Result<PointCloud, crate::cloud::CloudError> {
+    fn into_cloud(
+        self,
+        mut cloud: PointCloud,
+        extra: &[ExtraDim],
+    ) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
         let u16s = |v: Vec<u16>| v.into_iter().flat_map(u16::to_le_bytes).collect::<Vec<u8>>();
         fn add(
             cloud: &mut PointCloud,
             name: &str,
             scalar: Scalar,
             data: Vec<u8>,
-        ) -> Result<(), crate::cloud::CloudError> {
+        ) -> Result<(), crate::geometry::cloud::CloudError> {
             match Attribute::from_le_bytes(name, scalar, data) {
                 Some(a) => cloud.add_attribute(a),
                 None => Ok(()),

@@ -7,7 +7,7 @@
 //! first and the points decoded in batches.
 //!
 //! Every reader keeps large coordinates exact through the cloud's f64 origin, and every writer
-//! adds it back (see [`crate::cloud::choose_origin`]).
+//! adds it back (see [`crate::geometry::cloud::choose_origin`]).
 
 mod e57;
 mod las;
@@ -20,8 +20,8 @@ use std::path::{Path, PathBuf};
 
 use thiserror::Error;
 
-use crate::cloud::{CloudError, PointCloud};
-use crate::mesh::TriMesh;
+use crate::geometry::cloud::{CloudError, PointCloud};
+use crate::geometry::mesh::TriMesh;
 
 pub use self::e57::{E57Report, E57ScanReport, read_e57};
 pub use self::las::{LasWriteOptions, STANDARD_FIELDS as LAS_FIELDS, read_las, write_las};

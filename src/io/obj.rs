@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use super::{IoError, ParseError, as_text, located, numbered_lines, read_bytes};
-use crate::mesh::TriMesh;
+use crate::geometry::mesh::TriMesh;
 
 /// Reads an OBJ file.
 pub fn read_obj(path: &Path) -> Result<TriMesh, IoError> {

@@ -8,7 +8,7 @@
 //! Fields with `COUNT` > 1 become attributes `name_0`, `name_1`, ….
 
 use super::{ParseError, cloud_error};
-use crate::cloud::{Attribute, Grid, PointCloud, Scalar};
+use crate::geometry::cloud::{Attribute, Grid, PointCloud, Scalar};
 
 /// How a PCD body is written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -63,6 +63,41 @@ fn pcd_type(s: Scalar) -> (&'static str, usize) {
 /// The valid points, with a [`Grid`] when the file was organised or had NaN points; a
 /// [`ParseError`] naming the header line, point or byte that is wrong.
 pub fn parse_pcd(bytes: &[u8]) -> Result<PointCloud, ParseError> {
+    let h = parse_header(bytes)?;
+    let rows = data_rows(bytes, &h)?;
+    cloud_of_rows(&h, &rows)
+}
+
+/// A PCD header, checked: its fields, grid, point count and encoding, and where the data starts.
+struct Header {
+    fields: Vec<Field>,
+    width: usize,
+    height: usize,
+    /// Number of points (WIDTH × HEIGHT).
+    n: usize,
+    /// Indices of the x, y and z fields.
+    xyz: [usize; 3],
+    data: Data,
+    /// Byte offset of the data.
+    pos: usize,
+    /// Number of header lines (ASCII data errors count lines from the file's start).
+    lines: usize,
+}
+
+impl Header {
+    /// Bytes per point.
+    fn point_size(&self) -> usize {
+        self.fields.iter().map(|f| f.size * f.count).sum()
+    }
+
+    /// The index of the single-valued field `name`.
+    fn field(&self, name: &str) -> Option<usize> {
+        self.fields.iter().position(|f| f.name == name && f.count == 1)
+    }
+}
+
+/// The header's keyword lines up to DATA, then the checks that tie them together.
+fn parse_header(bytes: &[u8]) -> Result<Header, ParseError> {
     let mut pos = 0;
     let mut line_no = 0;
     let (mut names, mut sizes, mut types, mut counts) = (None, None, None, None);
@@ -157,17 +192,15 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             return Err(ParseError::new("header", format!("field `{}` must be a float (TYPE F)", fields[k].name)));
         }
     }
-    let point_size: usize = fields.iter().map(|f| f.size * f.count).sum();
-    // Columns: one per (field, count element), little-endian bytes of every point.
-    let mut offsets = Vec::with_capacity(nf);
-    let mut acc = 0;
-    for f in &fields {
-        offsets.push(acc);
-        acc += f.size * f.count;
-    }
+    Ok(Header { fields, width, height, n, xyz: [fx, fy, fz], data, pos, lines: line_no })
+}
+
+/// The data as little-endian rows of `point_size` bytes, whatever its encoding.
+fn data_rows(bytes: &[u8], h: &Header) -> Result<Vec<u8>, ParseError> {
+    let (n, pos, point_size) = (h.n, h.pos, h.point_size());
     let body = &bytes[pos..];
-    let rows: Vec<u8> = match data {
-        Data::Ascii => ascii_rows(body, &fields, n, line_no)?,
+    Ok(match h.data {
+        Data::Ascii => ascii_rows(body, &h.fields, n, h.lines)?,
         Data::Binary => {
             let need =
                 n.checked_mul(point_size).ok_or_else(|| ParseError::new("header", "POINTS × point size overflows"))?;
@@ -182,9 +215,23 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             }
             body[..need].to_vec()
         }
-        Data::Compressed => decompress(body, n, point_size, &fields, pos)?,
-    };
+        Data::Compressed => decompress(body, n, point_size, &h.fields, pos)?,
+    })
+}
 
+/// The cloud of the rows: points with finite coordinates, normals, every other field as an
+/// attribute, and the grid when the file was organised or had NaN points.
+fn cloud_of_rows(h: &Header, rows: &[u8]) -> Result<PointCloud, ParseError> {
+    let (fields, n, point_size) = (&h.fields, h.n, h.point_size());
+    let [fx, fy, fz] = h.xyz;
+    let field_index = |name: &str| h.field(name);
+    // Columns: one per (field, count element), little-endian bytes of every point.
+    let mut offsets = Vec::with_capacity(fields.len());
+    let mut acc = 0;
+    for f in fields {
+        offsets.push(acc);
+        acc += f.size * f.count;
+    }
     let decode = |i: usize, k: usize, c: usize| -> f64 {
         let f = &fields[k];
         let s = offsets[k] + i * point_size + c * f.size;
@@ -233,8 +280,8 @@ pub fn parse_pcd(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             cloud.add_attribute(attr).map_err(cloud_error)?;
         }
     }
-    if height > 1 || cells.len() != n {
-        cloud.set_grid(Some(Grid { width, height, cells })).map_err(cloud_error)?;
+    if h.height > 1 || cells.len() != n {
+        cloud.set_grid(Some(Grid { width: h.width, height: h.height, cells })).map_err(cloud_error)?;
     }
     Ok(cloud)
 }
@@ -401,11 +448,11 @@ pub fn write_pcd(cloud: &PointCloud, encoding: PcdEncoding) -> Vec<u8> {
         match encoding {
             PcdEncoding::Ascii => {
                 let mut fields: Vec<String> = match (wide, cell) {
-                    (true, Some(i)) => crate::cloud::format_world(cloud, i).into_iter().collect(),
+                    (true, Some(i)) => crate::geometry::cloud::format_world(cloud, i).into_iter().collect(),
                     (true, None) => vec!["nan".into(); 3],
-                    (false, _) => floats[..3].iter().map(|&v| crate::cloud::format_f32(v)).collect(),
+                    (false, _) => floats[..3].iter().map(|&v| crate::geometry::cloud::format_f32(v)).collect(),
                 };
-                fields.extend(floats[3..nfloat].iter().map(|&v| crate::cloud::format_f32(v)));
+                fields.extend(floats[3..nfloat].iter().map(|&v| crate::geometry::cloud::format_f32(v)));
                 for a in cloud.attributes() {
                     fields.push(match cell {
                         Some(i) => a.scalar().format_le(a.bytes(i)),

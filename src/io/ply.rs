@@ -5,7 +5,7 @@
 //! (faces are not needed for a cloud). List properties inside `vertex` are skipped.
 
 use super::{ParseError, cloud_error};
-use crate::cloud::{Attribute, PointCloud, Scalar};
+use crate::geometry::cloud::{Attribute, PointCloud, Scalar};
 
 /// How a PLY file's body is encoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -197,14 +197,7 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
         return Err(ParseError::new("header", "no `vertex` element"));
     };
     let vertex = &header.elements[vi];
-    let find = |n: &str| vertex.properties.iter().position(|p| matches!(p, Property::Scalar { name, .. } if name == n));
-    let (Some(px), Some(py), Some(pz)) = (find("x"), find("y"), find("z")) else {
-        return Err(ParseError::new("header", "the vertex element lacks x, y or z"));
-    };
-    let normal_idx = match (find("nx"), find("ny"), find("nz")) {
-        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
-        _ => None,
-    };
+    let layout = vertex_layout(vertex)?;
     let mut body = Body {
         bytes,
         pos: header.body_start,
@@ -214,11 +207,29 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
         line_no: bytes[..header.body_start].iter().filter(|&&b| b == b'\n').count(),
     };
     let ascii = header.encoding == PlyEncoding::Ascii;
-    let remaining = bytes.len() - header.body_start;
+    skip_elements(&mut body, &header.elements[..vi], ascii)?;
+    check_vertex_count(vertex, ascii, bytes.len() - header.body_start)?;
+    let columns = vertex_columns(&mut body, vertex, ascii)?;
+    cloud_of_columns(vertex, layout, columns)
+}
 
-    // Skip elements that come before the vertex element.
+/// The indices of the vertex element's `x y z`, and of `nx ny nz` when all three are there.
+fn vertex_layout(vertex: &Element) -> Result<([usize; 3], Option<[usize; 3]>), ParseError> {
+    let find = |n: &str| vertex.properties.iter().position(|p| matches!(p, Property::Scalar { name, .. } if name == n));
+    let (Some(px), Some(py), Some(pz)) = (find("x"), find("y"), find("z")) else {
+        return Err(ParseError::new("header", "the vertex element lacks x, y or z"));
+    };
+    let normal_idx = match (find("nx"), find("ny"), find("nz")) {
+        (Some(a), Some(b), Some(c)) => Some([a, b, c]),
+        _ => None,
+    };
+    Ok(([px, py, pz], normal_idx))
+}
+
+/// Reads past the elements before the vertex element.
+fn skip_elements(body: &mut Body, elements: &[Element], ascii: bool) -> Result<(), ParseError> {
     let mut scratch = Vec::new();
-    for el in &header.elements[..vi] {
+    for el in elements {
         for i in 0..el.count {
             let at = || format!("{} {i}", el.name);
             if ascii {
@@ -227,13 +238,16 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
                 }
             } else {
                 for p in &el.properties {
-                    read_property(&mut body, p, &mut scratch, false).map_err(|r| ParseError::new(at(), r))?;
+                    read_property(body, p, &mut scratch, false).map_err(|r| ParseError::new(at(), r))?;
                 }
             }
         }
     }
+    Ok(())
+}
 
-    // Fixed-size rows let us reject impossible counts before allocating.
+/// Refuses a vertex count that the body's size cannot hold, before anything is allocated.
+fn check_vertex_count(vertex: &Element, ascii: bool, remaining: usize) -> Result<(), ParseError> {
     let fixed_row: Option<usize> = vertex
         .properties
         .iter()
@@ -253,7 +267,11 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             ),
         ));
     }
+    Ok(())
+}
 
+/// The vertex element's properties as columns of little-endian bytes (lists are left empty).
+fn vertex_columns(body: &mut Body, vertex: &Element, ascii: bool) -> Result<Vec<Vec<u8>>, ParseError> {
     let nprops = vertex.properties.len();
     let mut columns: Vec<Vec<u8>> = vertex
         .properties
@@ -274,7 +292,7 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             }
             let line = body.line_no;
             for (k, p) in vertex.properties.iter().enumerate() {
-                read_property(&mut body, p, &mut columns[k], true)
+                read_property(body, p, &mut columns[k], true)
                     .map_err(|r| ParseError::new(format!("vertex {i} (line {line})"), r))?;
             }
             if body.tok_pos != body.tokens.len() {
@@ -285,11 +303,20 @@ pub fn parse_ply(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             }
         } else {
             for (k, p) in vertex.properties.iter().enumerate() {
-                read_property(&mut body, p, &mut columns[k], false).map_err(|r| ParseError::new(at(), r))?;
+                read_property(body, p, &mut columns[k], false).map_err(|r| ParseError::new(at(), r))?;
             }
         }
     }
+    Ok(columns)
+}
 
+/// The cloud of the vertex columns: positions, normals when `nx ny nz` are there, and every
+/// other scalar property as an attribute.
+fn cloud_of_columns(
+    vertex: &Element,
+    ([px, py, pz], normal_idx): ([usize; 3], Option<[usize; 3]>),
+    mut columns: Vec<Vec<u8>>,
+) -> Result<PointCloud, ParseError> {
     let scalar_of = |k: usize| match &vertex.properties[k] {
         Property::Scalar { ty, .. } => *ty,
         Property::List { .. } => unreachable!("x/y/z/nx/ny/nz are found among scalar properties"),
@@ -393,8 +420,8 @@ pub fn write_ply(cloud: &PointCloud, encoding: PlyEncoding) -> Vec<u8> {
         PlyEncoding::Ascii => {
             for i in 0..cloud.len() {
                 // The file coordinates: the f32 positions themselves when there is no origin.
-                let mut fields: Vec<String> = crate::cloud::format_world(cloud, i).into_iter().collect();
-                fields.extend(normal(i).map(crate::cloud::format_f32));
+                let mut fields: Vec<String> = crate::geometry::cloud::format_world(cloud, i).into_iter().collect();
+                fields.extend(normal(i).map(crate::geometry::cloud::format_f32));
                 fields.extend(cloud.attributes().iter().map(|a| a.scalar().format_le(a.bytes(i))));
                 out.extend_from_slice(fields.join(" ").as_bytes());
                 out.push(b'\n');

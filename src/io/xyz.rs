@@ -4,7 +4,7 @@
 //! coordinates keep their precision through the cloud's origin.
 
 use super::{ParseError, as_text, cloud_error, numbered_lines};
-use crate::cloud::PointCloud;
+use crate::geometry::cloud::PointCloud;
 
 /// Parses XYZ text held in memory.
 ///
@@ -56,7 +56,7 @@ pub fn parse_xyz(bytes: &[u8]) -> Result<PointCloud, ParseError> {
             normals.push([vals[3], vals[4], vals[5]]);
         }
     }
-    let origin = crate::cloud::choose_origin(&world, None);
+    let origin = crate::geometry::cloud::choose_origin(&world, None);
     if origin != [0.0; 3] {
         positions = world.iter().map(|p| std::array::from_fn(|a| (p[a] - origin[a]) as f32)).collect();
     }
@@ -75,12 +75,12 @@ pub fn write_xyz(cloud: &PointCloud) -> Vec<u8> {
     let mut out = String::with_capacity(cloud.len() * 32);
     for (i, p) in cloud.positions().iter().enumerate() {
         let mut line: Vec<String> = if cloud.has_origin() {
-            crate::cloud::format_world(cloud, i).into_iter().collect()
+            crate::geometry::cloud::format_world(cloud, i).into_iter().collect()
         } else {
-            p.iter().map(|&v| crate::cloud::format_f32(v)).collect()
+            p.iter().map(|&v| crate::geometry::cloud::format_f32(v)).collect()
         };
         if let Some(n) = cloud.normals() {
-            line.extend(n[i].iter().map(|&v| crate::cloud::format_f32(v)));
+            line.extend(n[i].iter().map(|&v| crate::geometry::cloud::format_f32(v)));
         }
         out.push_str(&line.join(" "));
         out.push('\n');

@@ -4,9 +4,9 @@ use std::time::Instant;
 
 use sfcnet::PointCloud;
 use sfcnet::detect::{ClassicDetector, Detector};
+use sfcnet::geometry::neighbors::NeighborIndex;
+use sfcnet::geometry::shapes::{example_part, sample_union};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
-use sfcnet::neighbors::NeighborIndex;
-use sfcnet::shapes::{example_part, sample_union};
 
 struct Row {
     what: String,
@@ -184,8 +184,8 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
 
 /// The embedded model, or (in a build without one) an untrained network of the default
 /// configuration, which costs the same.
-fn learned_detector() -> Result<sfcnet::learned::LearnedDetector, String> {
-    use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
+fn learned_detector() -> Result<sfcnet::detect::learned::LearnedDetector, String> {
+    use sfcnet::detect::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
     if let Ok(d) = LearnedDetector::embedded() {
         return Ok(d);
     }
@@ -196,11 +196,11 @@ fn learned_detector() -> Result<sfcnet::learned::LearnedDetector, String> {
 }
 
 /// One EdgeConv layer (64 → 64 channels, k = 16) on 8000 points: factorised against edge by
-/// edge, the design choice of `sfcnet::learned::network`.
+/// edge, the design choice of `sfcnet::detect::learned::network`.
 fn edgeconv_rows(repeat: usize) -> Vec<Row> {
     use rand::{RngExt, SeedableRng};
-    use sfcnet::learned::input::{index_tensor, positions_tensor};
-    use sfcnet::learned::network::EdgeConv;
+    use sfcnet::detect::learned::input::{index_tensor, positions_tensor};
+    use sfcnet::detect::learned::network::EdgeConv;
     let dev = burn::tensor::Device::flex();
     let (m, c, k) = (8000usize, 64usize, 16usize);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
@@ -222,12 +222,12 @@ fn edgeconv_rows(repeat: usize) -> Vec<Row> {
             } else {
                 layer.forward(Some(feat.clone()), x, g, k)
             };
-            let _ = sfcnet::learned::input::to_vec(y).expect("bench readback");
+            let _ = sfcnet::detect::learned::input::to_vec(y).expect("bench readback");
         });
         rows.push(Row { what: name.into(), n: m, median_ms: t, extra_mib: mem });
     }
     // The max over graph neighbours alone, forward and with its backward pass.
-    use sfcnet::learned::network::{gather_max, gather_max_reduce};
+    use sfcnet::detect::learned::network::{gather_max, gather_max_reduce};
     let ad = dev.clone().autodiff();
     type Gm = fn(burn::tensor::Tensor<2>, burn::tensor::Tensor<1, burn::tensor::Int>, usize) -> burn::tensor::Tensor<2>;
     let ways: [(&str, Gm); 2] =
@@ -257,13 +257,13 @@ fn edgeconv_rows(repeat: usize) -> Vec<Row> {
 /// weights): one pass at 10k points, and one training step (forward, backward, Adam) on a
 /// cloud drawn as training draws it; the default widths first, as the baseline.
 fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, String> {
-    use sfcnet::learned::train::{TrainConfig, draw_cloud, training_step};
-    use sfcnet::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
-    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(1, 0), &Default::default());
+    use sfcnet::detect::learned::train::{TrainConfig, draw_cloud, training_step};
+    use sfcnet::detect::learned::{Backbone, LearnedDetector, ModelConfig, ModelMeta, SfcNet};
+    let model = sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(1, 0), &Default::default());
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-    sfcnet::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
-    let gt =
-        sfcnet::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml")).map_err(|e| e.to_string())?;
+    sfcnet::groundtruth::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
+    let gt = sfcnet::groundtruth::abc::load(&dir.path().join("m.obj"), &dir.path().join("m_features.yml"))
+        .map_err(|e| e.to_string())?;
     let (gt, _) = gt.normalized().map_err(|e| e.to_string())?;
     let mut rows = Vec::new();
     for (name, channels, features, planes) in [
@@ -313,9 +313,9 @@ fn architecture_rows(cloud: &[[f32; 3]], repeat: usize) -> Result<Vec<Row>, Stri
 /// The oracle on 10k points and 100 curves of all four types (the sizing of a typical ABC part).
 fn oracle_row(repeat: usize) -> Row {
     use rand::{RngExt, SeedableRng};
-    use sfcnet::abc::SharpCurve;
-    use sfcnet::curves::{BSpline, CircleArc, EllipseArc, Segment, V3};
-    use sfcnet::oracle::{CurveIndex, INDEX_SPACING, label};
+    use sfcnet::geometry::curves::SharpCurve;
+    use sfcnet::geometry::curves::{BSpline, CircleArc, EllipseArc, Segment, V3};
+    use sfcnet::groundtruth::oracle::{CurveIndex, INDEX_SPACING, label};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
     let mut v = |s: f64| V3::new(rng.random_range(-s..s), rng.random_range(-s..s), rng.random_range(-s..s));
     let mut curves = Vec::new();
@@ -354,10 +354,10 @@ fn oracle_row(repeat: usize) -> Row {
 fn eval_row(repeat: usize) -> Result<Row, String> {
     use sfcnet::eval::{EvalParams, prepare, score};
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let model = sfcnet::synth::generate(sfcnet::synth::model_seed(3, 0), &Default::default());
-    sfcnet::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
+    let model = sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(3, 0), &Default::default());
+    sfcnet::groundtruth::synth::write::write_model(&model, dir.path(), "m").map_err(|e| e.to_string())?;
     let (obj, yml) = (dir.path().join("m.obj"), dir.path().join("m_features.yml"));
-    let gt = sfcnet::abc::load(&obj, &yml).map_err(|e| e.to_string())?;
+    let gt = sfcnet::groundtruth::abc::load(&obj, &yml).map_err(|e| e.to_string())?;
     let params = EvalParams::default();
     let det = ClassicDetector::default();
     let (t, m) = time(repeat, || {

@@ -3,9 +3,9 @@
 use std::path::PathBuf;
 
 use clap::{Subcommand, ValueEnum};
-use sfcnet::cloud::Attribute;
+use sfcnet::geometry::cloud::Attribute;
+use sfcnet::groundtruth::oracle::{CurveIndex, DEFAULT_DMAX, INDEX_SPACING, add_noise, label};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
-use sfcnet::oracle::{CurveIndex, DEFAULT_DMAX, INDEX_SPACING, add_noise, label};
 
 #[derive(Clone, Copy, ValueEnum, PartialEq)]
 pub enum Frame {
@@ -45,7 +45,7 @@ pub enum DataCommand {
     },
     /// Check models' ground truth against their meshes: closed, consistently oriented meshes,
     /// `sharp` flags that agree with the dihedral angles measured along each curve, and every
-    /// mesh edge sharper than the threshold on a sharp curve (`sfcnet::abc::audit`).
+    /// mesh edge sharper than the threshold on a sharp curve (`sfcnet::groundtruth::abc::audit`).
     ///
     /// Prints one line per model and a summary; fails when any model fails a check.
     Check {
@@ -103,11 +103,12 @@ pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
                 ));
             }
             std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
-            let params = sfcnet::synth::SynthParams { sharp_angle_deg: sharp_angle, crowded, ..Default::default() };
+            let params =
+                sfcnet::groundtruth::synth::SynthParams { sharp_angle_deg: sharp_angle, crowded, ..Default::default() };
             let pb = sfcnet::progress::bar(count as u64, "generating", quiet);
             for i in 0..count {
-                let m = sfcnet::synth::generate(sfcnet::synth::model_seed(seed, i), &params);
-                sfcnet::synth::write::write_model(&m, &out, &format!("{prefix}_{i:05}"))
+                let m = sfcnet::groundtruth::synth::generate(sfcnet::groundtruth::synth::model_seed(seed, i), &params);
+                sfcnet::groundtruth::synth::write::write_model(&m, &out, &format!("{prefix}_{i:05}"))
                     .map_err(|e| format!("{}: {e}", out.display()))?;
                 pb.inc(1);
             }
@@ -119,7 +120,7 @@ pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
         }
         DataCommand::Check { dir, sharp_angle, slack, report } => check(&dir, sharp_angle, slack, report),
         DataCommand::Label { mesh, features, points, noise, dmax, frame, seed, output } => {
-            let gt = sfcnet::abc::load(&mesh, &features).map_err(|e| e.to_string())?;
+            let gt = sfcnet::groundtruth::abc::load(&mesh, &features).map_err(|e| e.to_string())?;
             let (ngt, norm) = gt.normalized().map_err(|e| format!("{}: {e}", mesh.display()))?;
             let mut cloud = read_cloud(&points, None).map_err(|e| e.to_string())?;
             let local: Vec<[f32; 3]> = match frame {
@@ -163,19 +164,19 @@ pub fn run(cmd: DataCommand, quiet: bool) -> Result<(), String> {
 }
 
 fn check(dir: &std::path::Path, sharp_angle: f64, slack: f64, report: bool) -> Result<(), String> {
-    use sfcnet::abc::audit::{AuditConfig, audit_files};
+    use sfcnet::groundtruth::abc::audit::{AuditConfig, audit_files};
     if !(sharp_angle.is_finite() && (0.0..180.0).contains(&sharp_angle) && slack.is_finite() && slack >= 0.0) {
         return Err(format!("--sharp-angle {sharp_angle} / --slack {slack}: need 0 <= angle < 180 and slack >= 0"));
     }
     let models = if dir.is_file() {
         let d = dir.parent().unwrap_or(std::path::Path::new("."));
-        sfcnet::abc::find_models(d)
+        sfcnet::groundtruth::abc::find_models(d)
             .map_err(|e| format!("{}: {e}", d.display()))?
             .into_iter()
             .filter(|(o, _)| o == dir)
             .collect::<Vec<_>>()
     } else {
-        sfcnet::abc::find_models(dir).map_err(|e| format!("{}: {e}", dir.display()))?
+        sfcnet::groundtruth::abc::find_models(dir).map_err(|e| format!("{}: {e}", dir.display()))?
     };
     if models.is_empty() {
         return Err(format!("{}: no models (NAME.obj with NAME_features.yml)", dir.display()));

@@ -1,4 +1,4 @@
-//! Subcommand options declared by the operation registry ([`sfcnet::ops`]).
+//! Subcommand options declared by the operation registry ([`sfcnet::frontends::ops`]).
 //!
 //! An option of `detect`, `consolidate`, `extract` or `render` that is also a registry
 //! parameter takes its help text, its default and its range check from that declaration, so
@@ -8,7 +8,7 @@
 
 use std::str::FromStr;
 
-use sfcnet::ops::{ParamSpec, Value, find};
+use sfcnet::frontends::ops::{ParamSpec, Value, find};
 
 /// (subcommand, option id, operation, parameter): each subcommand option drawn from the registry.
 pub const DECLARED: &[(&str, &str, &str, &str)] = &[

@@ -33,10 +33,10 @@ pub struct EvalArgs {
     sampling: SamplingArg,
     /// Noise: the uniform half-width, or the scanner's deviation along the ray (normalised
     /// units).
-    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_NOISE)]
+    #[arg(long, default_value_t = sfcnet::groundtruth::oracle::DEFAULT_NOISE)]
     noise: f32,
     /// Label threshold d_max (normalised units).
-    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_DMAX)]
+    #[arg(long, default_value_t = sfcnet::groundtruth::oracle::DEFAULT_DMAX)]
     dmax: f32,
     /// Points sampled per model.
     #[arg(long, default_value_t = 10_000)]
@@ -88,10 +88,12 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         max_models: a.max_models,
         sampling: match a.sampling {
             SamplingArg::Uniform => Sampling::Uniform,
-            SamplingArg::Scan => Sampling::Scan(sfcnet::scan::ScanParams::default()),
+            SamplingArg::Scan => Sampling::Scan(sfcnet::groundtruth::scan::ScanParams::default()),
         },
     };
-    let n = sfcnet::abc::find_models(&a.data).map(|m| m.len().min(a.max_models.unwrap_or(usize::MAX))).unwrap_or(0);
+    let n = sfcnet::groundtruth::abc::find_models(&a.data)
+        .map(|m| m.len().min(a.max_models.unwrap_or(usize::MAX)))
+        .unwrap_or(0);
     let pb = sfcnet::progress::bar(n as u64, "evaluating", quiet);
     let detectors: Vec<&dyn Detector> = dets.iter().map(|d| d.as_ref()).collect();
     let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;
@@ -134,8 +136,8 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     if !report.graph.is_empty() {
         println!(
             "\ncrease graph against the true curves (curves: Hausdorff ≤ {}, corners: ≤ {}; counts summed over models):",
-            sfcnet::graph::score::CURVE_TOLERANCE,
-            sfcnet::graph::score::CORNER_TOLERANCE
+            sfcnet::extract::graph::score::CURVE_TOLERANCE,
+            sfcnet::extract::graph::score::CORNER_TOLERANCE
         );
         print!("{}", sfcnet::eval::graph_table(&report.graph));
     }

@@ -23,7 +23,7 @@ pub struct ExtractArgs {
     // Help and range from the registry's `resample_creases` spacing (absolute or N%).
     #[arg(long, help = declared::help("resample_creases", "spacing"),
           value_parser = declared::length_parser("resample_creases", "spacing"))]
-    resample: Option<sfcnet::ops::Value>,
+    resample: Option<sfcnet::frontends::ops::Value>,
     /// With --resample: write the cloud with each primitive's points replaced by its samples.
     #[arg(long, requires = "resample")]
     resampled: Option<PathBuf>,
@@ -47,7 +47,7 @@ pub struct ExtractArgs {
 pub fn run(a: ExtractArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
-    let resample = a.resample.as_ref().map(|v| v.length(sfcnet::ops::diagonal(cloud.positions())));
+    let resample = a.resample.as_ref().map(|v| v.length(sfcnet::geometry::normalize::bbox_diagonal(cloud.positions())));
     let params = ExtractParams {
         threshold: a.inlier_threshold,
         gap: a.gap,

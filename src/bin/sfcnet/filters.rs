@@ -3,8 +3,8 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use sfcnet::frontends::ops::{find, registry, resolve, run};
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
-use sfcnet::ops::{find, registry, resolve, run};
 
 #[derive(Args)]
 pub struct FilterArgs {
@@ -40,12 +40,12 @@ pub struct MlxArgs {
 /// `sfcnet mlx`: runs a MeshLab filter script; nothing is written when any step fails.
 pub fn run_mlx(a: MlxArgs, quiet: bool) -> Result<(), String> {
     let text = std::fs::read_to_string(&a.script).map_err(|e| format!("{}: {e}", a.script.display()))?;
-    let steps = sfcnet::mlx::parse(&text, &a.script.display().to_string()).map_err(|e| e.to_string())?;
+    let steps = sfcnet::frontends::mlx::parse(&text, &a.script.display().to_string()).map_err(|e| e.to_string())?;
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
-    let out = sfcnet::mlx::run(&steps, &cloud).map_err(|e| format!("{}: {e}", a.input.display()))?;
+    let out = sfcnet::frontends::mlx::run(&steps, &cloud).map_err(|e| format!("{}: {e}", a.input.display()))?;
     write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
     if let Some(p) = &a.save_mlx {
-        std::fs::write(p, sfcnet::mlx::write(&steps)).map_err(|e| format!("{}: {e}", p.display()))?;
+        std::fs::write(p, sfcnet::frontends::mlx::write(&steps)).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     if !quiet {
         let names: Vec<&str> = steps.iter().map(|s| s.op.name).collect();
@@ -67,14 +67,16 @@ pub fn list() -> Result<(), String> {
         println!("    {}", op.description);
         for p in &op.params {
             let range = match &p.kind {
-                sfcnet::ops::ParamType::Int { min, max } => format!(" in [{min}, {max}]"),
-                sfcnet::ops::ParamType::Float { min, max } => format!(" in [{min}, {max}]"),
-                sfcnet::ops::ParamType::Enum(c) => format!(" one of {}", c.join("|")),
-                sfcnet::ops::ParamType::AbsPerc { max_percent } => {
+                sfcnet::frontends::ops::ParamType::Int { min, max } => format!(" in [{min}, {max}]"),
+                sfcnet::frontends::ops::ParamType::Float { min, max } => format!(" in [{min}, {max}]"),
+                sfcnet::frontends::ops::ParamType::Enum(c) => format!(" one of {}", c.join("|")),
+                sfcnet::frontends::ops::ParamType::AbsPerc { max_percent } => {
                     format!(" (absolute, or up to {max_percent}% of the bounding-box diagonal)")
                 }
-                sfcnet::ops::ParamType::Position => " (x,y,z)".into(),
-                sfcnet::ops::ParamType::Bool | sfcnet::ops::ParamType::Path { .. } => String::new(),
+                sfcnet::frontends::ops::ParamType::Position => " (x,y,z)".into(),
+                sfcnet::frontends::ops::ParamType::Bool | sfcnet::frontends::ops::ParamType::Path { .. } => {
+                    String::new()
+                }
             };
             println!(
                 "    --param {}=…  {} ({}{range}, default {}): {}",
@@ -114,8 +116,8 @@ pub fn run_filter(a: FilterArgs, quiet: bool) -> Result<(), String> {
     let out = run(&op, &values, &cloud).map_err(|e| format!("{}: {e}", a.input.display()))?;
     write_cloud(&a.output, &out, None, WriteOptions::default()).map_err(|e| e.to_string())?;
     if let Some(p) = &a.save_mlx {
-        let step = sfcnet::mlx::Step { op: op.clone(), values };
-        std::fs::write(p, sfcnet::mlx::write(&[step])).map_err(|e| format!("{}: {e}", p.display()))?;
+        let step = sfcnet::frontends::mlx::Step { op: op.clone(), values };
+        std::fs::write(p, sfcnet::frontends::mlx::write(&[step])).map_err(|e| format!("{}: {e}", p.display()))?;
     }
     if !quiet {
         println!("{}: {} → {} points written to {}", a.input.display(), op.name, out.len(), a.output.display());
@@ -126,7 +128,7 @@ pub fn run_filter(a: FilterArgs, quiet: bool) -> Result<(), String> {
 /// `sfcnet pipeline run`: validates everything first, then runs one job per input file; a
 /// failing input is reported and the others go on.
 pub fn run_pipeline(path: &std::path::Path, sets: &[String], dry_run: bool, quiet: bool) -> Result<(), String> {
-    use sfcnet::pipeline::{describe, jobs, parse, run_job};
+    use sfcnet::frontends::pipeline::{describe, jobs, parse, run_job};
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let p = parse(&text, &path.display().to_string(), sets).map_err(|e| e.to_string())?;
     let jobs = jobs(&p).map_err(|e| e.to_string())?;

@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use clap::Args;
 
-use sfcnet::cloud::Attribute;
-use sfcnet::graph::{GraphParams, graph_features};
+use sfcnet::extract::graph::{GraphParams, graph_features};
+use sfcnet::geometry::cloud::Attribute;
 use sfcnet::io::{WriteOptions, read_cloud, write_cloud};
 
 #[derive(Args)]

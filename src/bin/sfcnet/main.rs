@@ -63,7 +63,7 @@ pub(crate) struct ModelArgs {
     backend: String,
     /// Test-time passes of the learned method, each on a turned view and a shifted voxel grid, averaged
     /// (1: the plain network; N passes take up to N times as long, less where they run side by side).
-    #[arg(long, default_value_t = sfcnet::learned::DEFAULT_PASSES)]
+    #[arg(long, default_value_t = sfcnet::detect::learned::DEFAULT_PASSES)]
     passes: usize,
     /// Learned method: subsample a cloud of more than N points as if N of them had been drawn,
     /// so the network sees the voxel occupancy it was trained at (every point is still
@@ -377,7 +377,7 @@ fn run(cli: Cli) -> Result<(), String> {
             let (lo, hi) = cloud.bounds().ok_or("empty cloud")?;
             let o = cloud.origin();
             let show = |p: [f32; 3]| -> String {
-                let t: Vec<String> = (0..3).map(|a| sfcnet::cloud::format_coordinate(o[a], p[a])).collect();
+                let t: Vec<String> = (0..3).map(|a| sfcnet::geometry::cloud::format_coordinate(o[a], p[a])).collect();
                 t.join(" ")
             };
             println!("file:       {}", input.display());
@@ -419,13 +419,13 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Model { path, threshold, out } => {
             let dev = burn::tensor::Device::flex();
             let det = match path {
-                Some(p) => sfcnet::learned::LearnedDetector::from_file(&p, dev),
-                None => sfcnet::learned::LearnedDetector::embedded_on(dev),
+                Some(p) => sfcnet::detect::learned::LearnedDetector::from_file(&p, dev),
+                None => sfcnet::detect::learned::LearnedDetector::embedded_on(dev),
             }
             .map_err(|e| e.to_string())?;
             if let (Some(t), Some(out)) = (threshold, out) {
-                let meta = sfcnet::learned::file::rethresholded(det.meta(), t).map_err(|e| e.to_string())?;
-                sfcnet::learned::file::save(&out, det.net(), &meta).map_err(|e| e.to_string())?;
+                let meta = sfcnet::detect::learned::file::rethresholded(det.meta(), t).map_err(|e| e.to_string())?;
+                sfcnet::detect::learned::file::save(&out, det.net(), &meta).map_err(|e| e.to_string())?;
                 println!("{}", serde_json::to_string_pretty(&meta).map_err(|e| e.to_string())?);
             } else {
                 println!("{}", serde_json::to_string_pretty(det.meta()).map_err(|e| e.to_string())?);
@@ -439,7 +439,10 @@ fn run(cli: Cli) -> Result<(), String> {
             filters::run_pipeline(&pipeline, &sets, dry_run, cli.quiet)
         }
         Command::Pipeline { command: PipelineCommand::Schema } => {
-            println!("{}", serde_json::to_string_pretty(&sfcnet::pipeline::json_schema()).map_err(|e| e.to_string())?);
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&sfcnet::frontends::pipeline::json_schema()).map_err(|e| e.to_string())?
+            );
             Ok(())
         }
         Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),

@@ -7,7 +7,7 @@ use clap::Args;
 
 use crate::declared;
 use sfcnet::io::read_cloud;
-use sfcnet::render::{View, render, render_overlay, write_png};
+use sfcnet::output::render::{View, render, render_overlay, write_png};
 
 #[derive(Args)]
 pub struct RenderArgs {
@@ -40,9 +40,10 @@ pub fn run(a: RenderArgs, quiet: bool) -> Result<(), String> {
     let cloud = read_cloud(&a.input, None).map_err(|e| e.to_string())?;
     let f = a.detection.features(&cloud)?;
     let img = if a.graph {
-        let g = sfcnet::graph::graph_features(&f, &sfcnet::graph::GraphParams::default());
-        let step = sfcnet::ops::diagonal(&f.consolidated) / a.width.max(a.height).max(1) as f64 * 0.5;
-        let overlay = sfcnet::render::graph_overlay(&g, step);
+        let g = sfcnet::extract::graph::graph_features(&f, &sfcnet::extract::graph::GraphParams::default());
+        let step =
+            sfcnet::geometry::normalize::bbox_diagonal(&f.consolidated) / a.width.max(a.height).max(1) as f64 * 0.5;
+        let overlay = sfcnet::output::render::graph_overlay(&g, step);
         render_overlay(&f.consolidated, &f.detection.sharp, &overlay, view, a.width, a.height)
     } else {
         let prims = if a.primitives {

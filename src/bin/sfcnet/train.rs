@@ -1,11 +1,11 @@
 //! `sfcnet train`: trains a learned model with the point-to-feature oracle (see
-//! `sfcnet::learned::train`), with a progress bar, a CSV log, a PNG plot and checkpoints.
+//! `sfcnet::detect::learned::train`), with a progress bar, a CSV log, a PNG plot and checkpoints.
 
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use sfcnet::learned::train::{TrainConfig, TrainRun, train};
-use sfcnet::learned::{Backbone, ModelConfig, device};
+use sfcnet::detect::learned::train::{TrainConfig, TrainRun, train};
+use sfcnet::detect::learned::{Backbone, ModelConfig, device};
 
 #[derive(Clone, Copy, ValueEnum)]
 pub enum BackboneArg {
@@ -33,10 +33,10 @@ pub struct TrainArgs {
     #[arg(long)]
     resume: bool,
     /// Epochs.
-    #[arg(long, default_value_t = sfcnet::learned::train::DEFAULT_EPOCHS)]
+    #[arg(long, default_value_t = sfcnet::detect::learned::train::DEFAULT_EPOCHS)]
     epochs: usize,
     /// Epochs of the classification-heavy first phase.
-    #[arg(long, default_value_t = sfcnet::learned::loss::DEFAULT_PHASE1_EPOCHS)]
+    #[arg(long, default_value_t = sfcnet::detect::learned::loss::DEFAULT_PHASE1_EPOCHS)]
     phase1_epochs: usize,
     /// Peak learning rate (Adam; warm-up then cosine decay).
     #[arg(long, default_value_t = 2e-3)]
@@ -54,11 +54,11 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0.02)]
     noise_max: f32,
     /// Share of the training clouds taken by the virtual scanner instead of area-uniform
-    /// sampling (0 to 1; see `sfcnet::scan`).
+    /// sampling (0 to 1; see `sfcnet::groundtruth::scan`).
     #[arg(long, default_value_t = 0.0)]
     scan_share: f32,
     /// Label threshold of the oracle (normalised units).
-    #[arg(long, default_value_t = sfcnet::oracle::DEFAULT_DMAX)]
+    #[arg(long, default_value_t = sfcnet::groundtruth::oracle::DEFAULT_DMAX)]
     dmax: f32,
     /// Ablation: label every model once instead of fresh noise and labels every epoch.
     #[arg(long)]
@@ -142,7 +142,7 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     // neighbourhoods (its layer shapes always win).
     if let Some(p) = &a.init {
         let cpu = device("flex").map_err(|e| e.to_string())?;
-        let (_, meta) = sfcnet::learned::file::load(p, &cpu).map_err(|e| format!("--init: {e}"))?;
+        let (_, meta) = sfcnet::detect::learned::file::load(p, &cpu).map_err(|e| format!("--init: {e}"))?;
         model = meta.config;
     }
     model.voxel = a.voxel.unwrap_or(model.voxel);

@@ -1,0 +1,554 @@
+//! Creases joined into a graph: broken creases merged, corners at the least-squares meeting
+//! point of the crease ends that gather there, T-junctions, and every end snapped onto its
+//! corner so that connected curves share their end points exactly.
+
+use nalgebra::{Matrix3, Rotation3, Unit};
+
+use super::chains::UnionFind;
+use super::fit::{Fit, bspline_with_ends, fit_best, fit_with, param_count};
+use crate::geometry::curves::SharpCurve;
+use crate::geometry::curves::{CircleArc, EllipseArc, Segment, V3};
+
+/// Ends whose outward directions are within this angle of opposite continue each other.
+pub const CONTINUE_DEG: f64 = 30.0;
+
+/// A crease while the graph is built: its fit and its points (indices into the sharp points).
+#[derive(Debug, Clone)]
+pub(crate) struct Piece {
+    pub fit: Fit,
+    pub members: Vec<usize>,
+}
+
+/// Corner candidates: the meeting point and the curve ends (curve, 0 = start / 1 = end) there.
+#[derive(Debug, Clone)]
+pub(crate) struct Node {
+    pub position: V3,
+    pub ends: Vec<(usize, usize)>,
+    /// Curves that pass through the corner without ending there (a T on a free-form crease).
+    pub through: Vec<usize>,
+}
+
+/// Whether a curve has two ends.
+pub(crate) fn is_open(c: &SharpCurve) -> bool {
+    !c.curve().is_closed()
+}
+
+/// A curve end and its outward unit direction.
+pub(crate) fn end_of(c: &SharpCurve, side: usize) -> (V3, V3) {
+    let (t, inner) = if side == 0 { (0.0, 0.01) } else { (1.0, 0.99) };
+    let (p, q) = (c.curve().point(t), c.curve().point(inner));
+    let d = p - q;
+    let n = d.norm();
+    (p, if n > 0.0 { d / n } else { V3::zeros() })
+}
+
+/// Total criterion cost of a set of pieces.
+fn cost_of(pieces: &[&Piece]) -> f64 {
+    pieces.iter().map(|p| p.fit.cost).sum()
+}
+
+/// The points of `a` then `b` in order along the joined crease (a piece's members are in order
+/// from its start to its end), `a`'s end `sa` meeting `b`'s end `sb`, with chord-length
+/// parameters.
+fn joined(a: &Piece, sa: usize, b: &Piece, sb: usize, pts: &[V3]) -> (Vec<usize>, Vec<f64>) {
+    let mut idx: Vec<usize> = if sa == 0 { a.members.iter().rev().copied().collect() } else { a.members.clone() };
+    if sb == 0 {
+        idx.extend(b.members.iter().copied());
+    } else {
+        idx.extend(b.members.iter().rev().copied());
+    }
+    let par = chord_params(&idx, pts);
+    (idx, par)
+}
+
+/// Cumulative chord length of points in order (through a 5-point moving average, so noise
+/// across the band does not dominate), normalised to [0, 1].
+pub(crate) fn chord_params(idx: &[usize], pts: &[V3]) -> Vec<f64> {
+    let n = idx.len();
+    let smooth: Vec<V3> = (0..n)
+        .map(|k| {
+            let (lo, hi) = (k.saturating_sub(2), (k + 3).min(n));
+            idx[lo..hi].iter().map(|&i| pts[i]).sum::<V3>() / (hi - lo) as f64
+        })
+        .collect();
+    let mut par = Vec::with_capacity(n);
+    let mut acc = 0.0;
+    for k in 0..n {
+        if k > 0 {
+            acc += (smooth[k] - smooth[k - 1]).norm();
+        }
+        par.push(acc);
+    }
+    let total = acc.max(1e-300);
+    par.iter_mut().for_each(|x| *x /= total);
+    par
+}
+
+/// Merges creases that one gap or one mis-cut broke in two, and closes creases whose two ends
+/// meet, wherever the criterion prefers one curve to two (or a closed curve to an open one).
+pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach: f64) -> Vec<Piece> {
+    let cos_cont = CONTINUE_DEG.to_radians().cos();
+    // Pairs already tried and refused, by the identity of their members (a piece's first and
+    // last member and count), so that each pair is fitted once.
+    type Key = (usize, usize, usize);
+    let key = |p: &Piece| -> Key { (p.members[0], p.members[p.members.len() - 1], p.members.len()) };
+    let mut refused: std::collections::HashSet<(Key, usize, Key, usize)> = Default::default();
+    loop {
+        let mut cands: Vec<(f64, usize, usize, usize, usize)> = Vec::new();
+        for a in 0..pieces.len() {
+            if !is_open(&pieces[a].fit.curve) {
+                continue;
+            }
+            for sa in 0..2 {
+                let (pa, da) = end_of(&pieces[a].fit.curve, sa);
+                for (b, pb_piece) in pieces.iter().enumerate().skip(a) {
+                    if !is_open(&pb_piece.fit.curve) {
+                        continue;
+                    }
+                    for sb in 0..2 {
+                        if a == b && sb <= sa {
+                            continue;
+                        }
+                        let (pb, db) = end_of(&pb_piece.fit.curve, sb);
+                        let d = (pa - pb).norm();
+                        // Facing each other across the gap, not back to back (both ends of a
+                        // short segment are near and opposite too).
+                        let facing = (pb - pa).dot(&da) >= -1e-9 && (pa - pb).dot(&db) >= -1e-9;
+                        if d <= reach && facing && da.dot(&db) < -cos_cont {
+                            cands.push((d, a, sa, b, sb));
+                        }
+                    }
+                }
+            }
+        }
+        cands.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2, x.3, x.4).cmp(&(y.1, y.2, y.3, y.4))));
+        let mut done = false;
+        for (_, a, sa, b, sb) in cands {
+            let tried = (key(&pieces[a]), sa, key(&pieces[b]), sb);
+            if !refused.insert(tried) {
+                continue;
+            }
+            if a == b {
+                // Both ends of one crease: try it closed.
+                let q: Vec<V3> = pieces[a].members.iter().map(|&i| pts[i]).collect();
+                let (c, x, y, _) = super::fit::principal(&q);
+                let mut by: Vec<(f64, usize)> = pieces[a]
+                    .members
+                    .iter()
+                    .map(|&i| {
+                        let w = pts[i] - c;
+                        (w.dot(&y).atan2(w.dot(&x)).rem_euclid(std::f64::consts::TAU), i)
+                    })
+                    .collect();
+                by.sort_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+                let q: Vec<V3> = by.iter().map(|x| pts[x.1]).collect();
+                let par: Vec<f64> = by.iter().map(|x| x.0 / std::f64::consts::TAU).collect();
+                if let Some(f) = fit_best(&q, &par, true, sigma)
+                    && f.cost <= pieces[a].fit.cost
+                {
+                    pieces[a] = Piece { fit: f, members: by.iter().map(|x| x.1).collect() };
+                    done = true;
+                    break;
+                }
+                continue;
+            }
+            let (idx, par) = joined(&pieces[a], sa, &pieces[b], sb, pts);
+            let q: Vec<V3> = idx.iter().map(|&i| pts[i]).collect();
+            // A free-form union only where a part is free-form already.
+            let free = [&pieces[a], &pieces[b]].iter().any(|p| matches!(p.fit.curve, SharpCurve::BSpline(_)));
+            if let Some(f) = fit_with(&q, &par, false, sigma, free)
+                && f.cost <= cost_of(&[&pieces[a], &pieces[b]])
+            {
+                pieces[a] = Piece { fit: f, members: idx };
+                pieces.remove(b);
+                done = true;
+                break;
+            }
+        }
+        if !done {
+            return pieces;
+        }
+    }
+}
+
+/// The point minimising the squared distances to the lines through each end along its
+/// direction, plus `mu` times the squared distances to the ends (which keeps nearly parallel
+/// lines well posed: their meeting point is then between the ends).
+pub(crate) fn meeting_point(ends: &[(V3, V3)], mu: f64) -> V3 {
+    let mut a = Matrix3::zeros();
+    let mut b = V3::zeros();
+    for (p, d) in ends {
+        let proj = Matrix3::identity() - d * d.transpose() + Matrix3::identity() * mu;
+        a += proj;
+        b += proj * p;
+    }
+    let mean = ends.iter().map(|e| e.0).sum::<V3>() / ends.len().max(1) as f64;
+    a.lu().solve(&b).filter(|x| x.iter().all(|c| c.is_finite())).unwrap_or(mean)
+}
+
+/// Weight of the ends themselves in [`meeting_point`].
+const MU: f64 = 0.02;
+
+/// Corners where two or more crease ends meet within `reach`, the meeting point no farther than
+/// `reach` from each of its ends (ends that would be are left open).
+pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
+    let ends: Vec<(usize, usize)> =
+        (0..pieces.len()).filter(|&c| is_open(&pieces[c].fit.curve)).flat_map(|c| [(c, 0), (c, 1)]).collect();
+    let geo: Vec<(V3, V3)> = ends.iter().map(|&(c, s)| end_of(&pieces[c].fit.curve, s)).collect();
+    let mut uf = UnionFind::new(ends.len());
+    for i in 0..ends.len() {
+        for j in i + 1..ends.len() {
+            if ends[i].0 != ends[j].0 && meet(&geo[i], &geo[j], reach) {
+                uf.union(i, j);
+            }
+        }
+    }
+    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for i in 0..ends.len() {
+        groups.entry(uf.find(i)).or_default().push(i);
+    }
+    let mut nodes = Vec::new();
+    for (_, mut g) in groups {
+        // One end per curve: a curve that reaches a corner with both ends keeps the nearer.
+        let centre = g_mean(&g, &geo);
+        g.sort_by(|&a, &b| (geo[a].0 - centre).norm().total_cmp(&(geo[b].0 - centre).norm()).then(a.cmp(&b)));
+        let mut seen = std::collections::HashSet::new();
+        g.retain(|&i| seen.insert(ends[i].0));
+        // Drop the farthest end until every end is within reach of the meeting point.
+        while g.len() >= 2 {
+            let x = meeting_point(&g.iter().map(|&i| geo[i]).collect::<Vec<_>>(), MU);
+            // How far each end misses: within reach of the point, or pointing at it from
+            // farther (an acute corner's junction zone is long).
+            let miss = |i: usize| {
+                let (e, d) = geo[i];
+                let w = x - e;
+                let along = w.dot(&d);
+                let aimed = w.norm() <= 2.0 * reach && along > 0.0 && (w - d * along).norm() <= RAY_MISS * reach;
+                if w.norm() <= reach || aimed { 0.0 } else { w.norm() }
+            };
+            let (far, d) =
+                g.iter().enumerate().map(|(k, &i)| (k, miss(i))).fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
+            if d <= 0.0 {
+                // Two creases continuing each other (a line running into an arc): the join is
+                // where they touch, which the fits fix far better than the ends do.
+                let x = match g[..] {
+                    [i, j] if geo[i].1.dot(&geo[j].1) < -CONTINUE_DEG.to_radians().cos() => {
+                        tangent_join(&pieces[ends[i].0].fit.curve, &pieces[ends[j].0].fit.curve, x)
+                            .filter(|t| (t - x).norm() <= reach)
+                            .unwrap_or(x)
+                    }
+                    _ => x,
+                };
+                nodes.push(Node { position: x, ends: g.iter().map(|&i| ends[i]).collect(), through: Vec::new() });
+                break;
+            }
+            g.remove(far);
+        }
+    }
+    nodes
+}
+
+/// How close (relative to the corner radius) two end rays must pass, and an end's ray the
+/// corner, for ends beyond the corner radius to meet there.
+pub const RAY_MISS: f64 = 0.25;
+
+/// Whether two crease ends meet at one corner: within the corner radius of each other, or within
+/// twice that with their outward rays passing within [`RAY_MISS`] of the radius of each other no
+/// farther than twice the radius ahead of both ends.
+fn meet(a: &(V3, V3), b: &(V3, V3), reach: f64) -> bool {
+    let ((pa, da), (pb, db)) = (a, b);
+    let apart = (pa - pb).norm();
+    if apart <= reach {
+        return true;
+    }
+    if apart > 2.0 * reach {
+        return false;
+    }
+    // Closest points of the lines pa + s·da and pb + t·db.
+    let w = pa - pb;
+    let (bb, d, e) = (da.dot(db), da.dot(&w), db.dot(&w));
+    let den = 1.0 - bb * bb;
+    if den < 1e-6 {
+        return false;
+    }
+    let (s, t) = ((bb * e - d) / den, (e - bb * d) / den);
+    let gap = (pa + da * s - (pb + db * t)).norm();
+    s >= 0.0 && t >= 0.0 && s <= 2.0 * reach && t <= 2.0 * reach && gap <= RAY_MISS * reach
+}
+
+fn g_mean(g: &[usize], geo: &[(V3, V3)]) -> V3 {
+    g.iter().map(|&i| geo[i].0).sum::<V3>() / g.len().max(1) as f64
+}
+
+/// Drops pieces shorter than `reach` whose two ends are within `reach` of other pieces' ends
+/// on both sides: the debris of a junction zone, not a crease.
+pub(crate) fn drop_debris(pieces: Vec<Piece>, reach: f64) -> Vec<Piece> {
+    let ends: Vec<[V3; 2]> = pieces.iter().map(|p| [end_of(&p.fit.curve, 0).0, end_of(&p.fit.curve, 1).0]).collect();
+    let keep: Vec<bool> = (0..pieces.len())
+        .map(|c| {
+            let p = &pieces[c].fit.curve;
+            if !is_open(p) || p.curve().length() >= reach {
+                return true;
+            }
+            let near = |x: &V3| {
+                (0..pieces.len())
+                    .any(|o| o != c && is_open(&pieces[o].fit.curve) && ends[o].iter().any(|e| (e - x).norm() <= reach))
+            };
+            !(near(&ends[c][0]) && near(&ends[c][1]))
+        })
+        .collect();
+    pieces.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p).collect()
+}
+
+/// Where two tangent-continuous curves touch: the foot of an arc's centre on a line, or the
+/// point on the line of two arcs' centres at the first radius (the one nearer `guess`); `None`
+/// for other pairs.
+fn tangent_join(a: &SharpCurve, b: &SharpCurve, guess: V3) -> Option<V3> {
+    match (a, b) {
+        (SharpCurve::Segment(s), SharpCurve::Circle(c)) | (SharpCurve::Circle(c), SharpCurve::Segment(s)) => {
+            let d = (s.b - s.a).try_normalize(1e-12)?;
+            Some(s.a + d * (c.center - s.a).dot(&d))
+        }
+        (SharpCurve::Circle(c1), SharpCurve::Circle(c2)) => {
+            let u = (c2.center - c1.center).try_normalize(1e-12)?;
+            let (p, q) = (c1.center + u * c1.radius, c1.center - u * c1.radius);
+            Some(if (p - guess).norm() <= (q - guess).norm() { p } else { q })
+        }
+        _ => None,
+    }
+}
+
+/// How far ahead (in corner radii) an open end may reach a corner it points at.
+pub const AIM_REACH: f64 = 4.0;
+
+/// Open ends that point at a corner that other creases made (the corner within [`AIM_REACH`]
+/// corner radii ahead, missed by at most [`RAY_MISS`] of the radius sideways) join it: where a
+/// detector leaves part of a crease near a corner unlabelled, the crease still ends there.
+pub(crate) fn attach_aimed(pieces: &[Piece], nodes: &mut [Node], reach: f64) {
+    let taken: std::collections::HashSet<(usize, usize)> = nodes.iter().flat_map(|n| n.ends.clone()).collect();
+    for (c, p) in pieces.iter().enumerate() {
+        if !is_open(&p.fit.curve) {
+            continue;
+        }
+        for side in 0..2 {
+            if taken.contains(&(c, side)) {
+                continue;
+            }
+            let (e, d) = end_of(&p.fit.curve, side);
+            let mut best: Option<(f64, usize)> = None;
+            for (k, n) in nodes.iter().enumerate() {
+                if n.ends.iter().any(|x| x.0 == c) || n.through.contains(&c) {
+                    continue;
+                }
+                let w = n.position - e;
+                let along = w.dot(&d);
+                let side_miss = (w - d * along).norm();
+                if along > 0.0
+                    && along <= AIM_REACH * reach
+                    && side_miss <= RAY_MISS * reach
+                    && best.is_none_or(|b| along < b.0)
+                {
+                    best = Some((along, k));
+                }
+            }
+            if let Some((_, k)) = best {
+                nodes[k].ends.push((c, side));
+            }
+        }
+    }
+}
+
+/// T-junctions: an end that no corner took, within `reach` of another crease's interior (at
+/// least `reach` from its ends). The corner is the point of that crease nearest the end's own
+/// line; segments and arcs are split there (a B-rep edge ends where another meets it), a
+/// free-form crease passes through.
+pub(crate) fn t_junctions(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts: &[V3], reach: f64, sigma: f64) {
+    let mut taken: std::collections::HashSet<(usize, usize)> = nodes.iter().flat_map(|n| n.ends.clone()).collect();
+    let mut c = 0;
+    while c < pieces.len() {
+        for side in 0..2 {
+            if !is_open(&pieces[c].fit.curve) || taken.contains(&(c, side)) {
+                continue;
+            }
+            let (e, d) = end_of(&pieces[c].fit.curve, side);
+            let mut best: Option<(f64, usize, V3, f64)> = None;
+            for (o, other) in pieces.iter().enumerate() {
+                if o == c {
+                    continue;
+                }
+                // The point of `other` nearest the end's line, by alternating projections.
+                let mut x = other.fit.curve.closest(&e);
+                for _ in 0..4 {
+                    let s = (x.point - e).dot(&d).max(0.0);
+                    x = other.fit.curve.closest(&(e + d * s));
+                }
+                let dist = (x.point - e).norm();
+                let near_end = is_open(&other.fit.curve)
+                    && (0..2).any(|s| (end_of(&other.fit.curve, s).0 - x.point).norm() < reach);
+                if dist <= reach && !near_end && best.as_ref().is_none_or(|b| dist < b.0) {
+                    best = Some((dist, o, x.point, x.t));
+                }
+            }
+            let Some((_, o, x, t)) = best else { continue };
+            taken.insert((c, side));
+            match split(&pieces[o], t, x, pts, sigma) {
+                Some((first, second)) => {
+                    // `o` keeps its first part (its end 1 now at x); the second part is new.
+                    let new_id = pieces.len();
+                    pieces[o] = first;
+                    pieces.push(second);
+                    for n in nodes.iter_mut() {
+                        for end in n.ends.iter_mut() {
+                            if *end == (o, 1) {
+                                *end = (new_id, 1);
+                            }
+                        }
+                    }
+                    if taken.remove(&(o, 1)) {
+                        taken.insert((new_id, 1));
+                    }
+                    taken.insert((o, 1));
+                    taken.insert((new_id, 0));
+                    nodes.push(Node { position: x, ends: vec![(c, side), (o, 1), (new_id, 0)], through: Vec::new() });
+                }
+                None => nodes.push(Node { position: x, ends: vec![(c, side)], through: vec![o] }),
+            }
+        }
+        c += 1;
+    }
+}
+
+/// A segment, arc or elliptic arc cut at parameter `t` (point `x`) into two, each keeping the
+/// points on its side; `None` for other curves or when a side would keep fewer than 3 points.
+fn split(p: &Piece, t: f64, x: V3, pts: &[V3], sigma: f64) -> Option<(Piece, Piece)> {
+    let (c1, c2) = match &p.fit.curve {
+        SharpCurve::Segment(s) => {
+            (SharpCurve::Segment(Segment { a: s.a, b: x }), SharpCurve::Segment(Segment { a: x, b: s.b }))
+        }
+        SharpCurve::Circle(c) if c.sweep < std::f64::consts::TAU => {
+            let cut = c.sweep * t;
+            (
+                SharpCurve::Circle(CircleArc { sweep: cut, ..*c }),
+                SharpCurve::Circle(CircleArc { start: c.start + cut, sweep: c.sweep - cut, ..*c }),
+            )
+        }
+        SharpCurve::Ellipse(e) if e.sweep < std::f64::consts::TAU => {
+            // The split angle of the point itself (eccentric anomaly), not the arc-length share.
+            let w = x - e.center;
+            let th = (w.dot(&e.y_axis) / e.b).atan2(w.dot(&e.x_axis) / e.a);
+            let mut cut = th - e.start;
+            cut = cut.rem_euclid(std::f64::consts::TAU);
+            if cut <= 0.0 || cut >= e.sweep {
+                return None;
+            }
+            (
+                SharpCurve::Ellipse(EllipseArc { sweep: cut, ..*e }),
+                SharpCurve::Ellipse(EllipseArc { start: e.start + cut, sweep: e.sweep - cut, ..*e }),
+            )
+        }
+        _ => return None,
+    };
+    let (mut m1, mut m2) = (Vec::new(), Vec::new());
+    for &i in &p.members {
+        if p.fit.curve.closest(&pts[i]).t <= t { m1.push(i) } else { m2.push(i) }
+    }
+    if m1.len() < 3 || m2.len() < 3 {
+        return None;
+    }
+    let mk = |curve: SharpCurve, members: Vec<usize>| {
+        let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
+        let rms = super::fit::rms_of(&curve, &q);
+        let cost = super::fit::cost(q.len(), rms, sigma, param_count(&curve));
+        Piece { fit: Fit { curve, rms, cost }, members }
+    };
+    Some((mk(c1, m1), mk(c2, m2)))
+}
+
+/// The similarity (rotation, uniform scale, translation) taking `p0 → q0` and `p1 → q1` with
+/// the least rotation; a translation when `p0` and `p1` (nearly) coincide.
+fn similarity(p0: V3, p1: V3, q0: V3, q1: V3) -> impl Fn(V3) -> V3 + Copy {
+    let (u, w) = (p1 - p0, q1 - q0);
+    let (lu, lw) = (u.norm(), w.norm());
+    let (s, rot) = if lu > 1e-9 && lw > 1e-9 {
+        let r = Rotation3::rotation_between(&u, &w).unwrap_or_else(|| {
+            // Opposite vectors: half a turn about any perpendicular.
+            let axis = if u.x.abs() < 0.9 { u.cross(&V3::x()) } else { u.cross(&V3::y()) };
+            Rotation3::from_axis_angle(&Unit::new_normalize(axis), std::f64::consts::PI)
+        });
+        (lw / lu, r)
+    } else {
+        (1.0, Rotation3::identity())
+    };
+    move |x: V3| q0 + rot * (x - p0) * s
+}
+
+/// The curve with its ends moved exactly onto `targets` (`None`: the end stays): segments take
+/// the targets as ends; a clamped B-spline, as end poles; arcs and elliptic arcs move by the
+/// similarity that takes their ends to the targets (a free end stays where it is), which keeps
+/// them arcs and ellipses.
+pub(crate) fn snapped(c: &SharpCurve, targets: [Option<V3>; 2]) -> SharpCurve {
+    if targets == [None, None] {
+        return c.clone();
+    }
+    let (e0, e1) = (c.curve().point(0.0), c.curve().point(1.0));
+    let (q0, q1) = (targets[0].unwrap_or(e0), targets[1].unwrap_or(e1));
+    match c {
+        SharpCurve::Segment(_) => SharpCurve::Segment(Segment { a: q0, b: q1 }),
+        SharpCurve::BSpline(b) => bspline_with_ends(b, targets[0], targets[1]).map_or(c.clone(), SharpCurve::BSpline),
+        SharpCurve::Circle(a) => {
+            let f = similarity(e0, e1, q0, q1);
+            let (p0, s) = (f(a.center), (f(a.center + a.x_axis) - f(a.center)).norm());
+            let x = (f(a.center + a.x_axis) - p0) / s;
+            let y = (f(a.center + a.y_axis) - p0) / s;
+            SharpCurve::Circle(CircleArc { center: p0, radius: a.radius * s, x_axis: x, y_axis: y, ..*a })
+        }
+        SharpCurve::Ellipse(e) => {
+            let f = similarity(e0, e1, q0, q1);
+            let (p0, s) = (f(e.center), (f(e.center + e.x_axis) - f(e.center)).norm());
+            let x = (f(e.center + e.x_axis) - p0) / s;
+            let y = (f(e.center + e.y_axis) - p0) / s;
+            SharpCurve::Ellipse(EllipseArc { center: p0, a: e.a * s, b: e.b * s, x_axis: x, y_axis: y, ..*e })
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn three_edges_of_a_box_corner_meet_at_the_corner() {
+        // Lines along x, y and z from the origin, each seen from 0.05 onwards (the junction
+        // zone is not part of any crease): their directions point back at the origin.
+        let ends = [
+            (V3::new(0.05, 0.0, 0.0), -V3::x()),
+            (V3::new(0.0, 0.06, 0.0), -V3::y()),
+            (V3::new(0.0, 0.0, 0.04), -V3::z()),
+        ];
+        let x = meeting_point(&ends, MU);
+        assert!(x.norm() < 0.002, "{x:?}");
+    }
+
+    #[test]
+    fn a_snapped_arc_ends_exactly_on_its_targets_and_stays_round() {
+        let a = CircleArc {
+            center: V3::new(0.0, 0.0, 0.0),
+            radius: 0.5,
+            x_axis: V3::x(),
+            y_axis: V3::y(),
+            start: 0.0,
+            sweep: std::f64::consts::FRAC_PI_2,
+        };
+        let (t0, t1) = (V3::new(0.51, 0.01, 0.0), V3::new(-0.01, 0.49, 0.005));
+        let s = snapped(&SharpCurve::Circle(a), [Some(t0), Some(t1)]);
+        assert!((s.curve().point(0.0) - t0).norm() < 1e-12);
+        assert!((s.curve().point(1.0) - t1).norm() < 1e-12);
+        let SharpCurve::Circle(c) = s else { panic!() };
+        // Every point stays on a circle: its distance to the centre is the radius.
+        for i in 0..10 {
+            let p = SharpCurve::Circle(c).curve().point(i as f64 / 9.0);
+            assert!(((p - c.center).norm() - c.radius).abs() < 1e-12);
+        }
+        assert!((c.radius - 0.5).abs() < 0.02);
+    }
+}
