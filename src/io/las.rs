@@ -646,78 +646,7 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
         return Err(bad("minor_version".into(), format!("{minor} is not 2, 3 or 4")));
     }
     let extended = minor == 4;
-    let attr = |n: &str| cloud.attribute(n);
-    let int_attr = |n: &str| attr(n).is_some_and(|a| !a.scalar().is_float());
-    let has_rgb = ["red", "green", "blue"].iter().all(|n| int_attr(n));
-    let has_nir = int_attr("nir");
-    let has_gps = attr("gps_time").is_some();
-    let format_id = match (extended, has_rgb, has_nir, has_gps) {
-        (true, true, true, _) => 8,
-        (true, true, false, _) => 7,
-        (true, false, _, _) => 6,
-        (false, true, _, true) => 3,
-        (false, true, _, false) => 2,
-        (false, false, _, true) => 1,
-        (false, false, _, false) => 0,
-    };
-
-    let mut slots = Vec::new();
-    for a in cloud.attributes() {
-        let n = a.name();
-        // An integer field comes from an integer attribute; an E57 scan's float intensity
-        // travels as an extra dimension instead of being rounded.
-        let typed = !a.scalar().is_float() || ["gps_time", "scan_angle"].contains(&n);
-        // A field the chosen point format lacks travels as an extra dimension too.
-        let in_format = match n {
-            "red" | "green" | "blue" => has_rgb,
-            "nir" => extended && has_rgb,
-            "scanner_channel" => extended,
-            _ => true,
-        };
-        let standard = is_standard(n) && typed && in_format;
-        if standard {
-            slots.push(Slot::Standard(n, a));
-        } else {
-            slots.push(Slot::Extra(a, ExtraKind::of_scalar(a.scalar())));
-        }
-    }
-    // Extra dimensions may not shadow a standard one (laspy and PDAL refuse the file).
-    let extra_name = |a: &Attribute| -> String {
-        if is_standard(a.name()) { format!("{}_extra", a.name()) } else { a.name().to_string() }
-    };
-    for s in &slots {
-        if let Slot::Extra(a, _) = s
-            && extra_name(a).len() > 32
-        {
-            return Err(bad(
-                format!("attribute `{}`", a.name()),
-                "LAS extra dimension names have at most 32 bytes".into(),
-            ));
-        }
-    }
-    let normals = cloud.normals();
-    let mut descriptors = Vec::new();
-    let mut extra_len = 0usize;
-    let mut push_descriptor = |name: &str, kind: ExtraKind| {
-        let mut d = vec![0u8; DESCRIPTOR_LEN];
-        d[2] = kind.code();
-        d[4..4 + name.len()].copy_from_slice(name.as_bytes());
-        let desc = b"written by sfcnet";
-        d[160..160 + desc.len()].copy_from_slice(desc);
-        descriptors.extend_from_slice(&d);
-        extra_len += kind.size();
-    };
-    if normals.is_some() {
-        for n in NORMAL_NAMES {
-            push_descriptor(n, ExtraKind::F32);
-        }
-    }
-    for s in &slots {
-        if let Slot::Extra(a, kind) = s {
-            push_descriptor(&extra_name(a), *kind);
-        }
-    }
-
+    let plan = plan_las(cloud, extended).map_err(|(at, reason)| bad(at, reason))?;
     let grid = write_grid(cloud, options);
     if !grid.scale.iter().all(|s| s.is_finite() && *s > 0.0) || !grid.offset.iter().all(|o| o.is_finite()) {
         return Err(bad(
@@ -725,6 +654,7 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
             format!("scale {:?} must be positive, offset {:?} finite", grid.scale, grid.offset),
         ));
     }
+    let LasPlan { format_id, slots, descriptors, extra_len } = plan;
     let mut format = LasFormat::new(format_id).map_err(|e| bad("point format".into(), e.to_string()))?;
     format.extra_bytes = u16::try_from(extra_len)
         .map_err(|_| bad("extra bytes".into(), format!("{extra_len} bytes per point is over 65535")))?;
@@ -751,7 +681,7 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
     let file = File::create(path).map_err(|e| os(path, e))?;
     let mut writer = Writer::new(BufWriter::new(file), header).map_err(|e| bad("header".into(), e.to_string()))?;
 
-    let sharp = attr("sharp");
+    let sharp = cloud.attribute("sharp");
     let max_class = if extended { 255.0 } else { 31.0 };
     if let Some(c) = options.classify_sharp
         && f64::from(c) > max_class
@@ -796,7 +726,7 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
         }
         fields.encode(rec, &layout);
         let mut o = layout.extra;
-        if let Some(n) = normals {
+        if let Some(n) = cloud.normals() {
             for c in n[i] {
                 rec[o..o + 4].copy_from_slice(&c.to_le_bytes());
                 o += 4;
@@ -819,6 +749,91 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
         }
     }
     writer.close().map_err(|e| bad("closing".into(), e.to_string()))
+}
+
+/// What a cloud becomes in LAS: the point format, each attribute's slot (a standard field or an
+/// extra dimension), the Extra Bytes VLR's descriptors and the extra bytes per point.
+struct LasPlan<'a> {
+    format_id: u8,
+    slots: Vec<Slot<'a>>,
+    descriptors: Vec<u8>,
+    extra_len: usize,
+}
+
+/// The [`LasPlan`] of a cloud; an error names the attribute and what is wrong.
+fn plan_las(cloud: &PointCloud, extended: bool) -> Result<LasPlan<'_>, (String, String)> {
+    let attr = |n: &str| cloud.attribute(n);
+    let int_attr = |n: &str| attr(n).is_some_and(|a| !a.scalar().is_float());
+    let has_rgb = ["red", "green", "blue"].iter().all(|n| int_attr(n));
+    let has_nir = int_attr("nir");
+    let has_gps = attr("gps_time").is_some();
+    let format_id = match (extended, has_rgb, has_nir, has_gps) {
+        (true, true, true, _) => 8,
+        (true, true, false, _) => 7,
+        (true, false, _, _) => 6,
+        (false, true, _, true) => 3,
+        (false, true, _, false) => 2,
+        (false, false, _, true) => 1,
+        (false, false, _, false) => 0,
+    };
+
+    let mut slots = Vec::new();
+    for a in cloud.attributes() {
+        let n = a.name();
+        // An integer field comes from an integer attribute; an E57 scan's float intensity
+        // travels as an extra dimension instead of being rounded.
+        let typed = !a.scalar().is_float() || ["gps_time", "scan_angle"].contains(&n);
+        // A field the chosen point format lacks travels as an extra dimension too.
+        let in_format = match n {
+            "red" | "green" | "blue" => has_rgb,
+            "nir" => extended && has_rgb,
+            "scanner_channel" => extended,
+            _ => true,
+        };
+        let standard = is_standard(n) && typed && in_format;
+        if standard {
+            slots.push(Slot::Standard(n, a));
+        } else {
+            slots.push(Slot::Extra(a, ExtraKind::of_scalar(a.scalar())));
+        }
+    }
+    // Extra dimensions may not shadow a standard one (laspy and PDAL refuse the file).
+    let extra_name = |a: &Attribute| -> String {
+        if is_standard(a.name()) { format!("{}_extra", a.name()) } else { a.name().to_string() }
+    };
+    for s in &slots {
+        if let Slot::Extra(a, _) = s
+            && extra_name(a).len() > 32
+        {
+            return Err((
+                format!("attribute `{}`", a.name()),
+                "LAS extra dimension names have at most 32 bytes".into(),
+            ));
+        }
+    }
+    let normals = cloud.normals();
+    let mut descriptors = Vec::new();
+    let mut extra_len = 0usize;
+    let mut push_descriptor = |name: &str, kind: ExtraKind| {
+        let mut d = vec![0u8; DESCRIPTOR_LEN];
+        d[2] = kind.code();
+        d[4..4 + name.len()].copy_from_slice(name.as_bytes());
+        let desc = b"written by sfcnet";
+        d[160..160 + desc.len()].copy_from_slice(desc);
+        descriptors.extend_from_slice(&d);
+        extra_len += kind.size();
+    };
+    if normals.is_some() {
+        for n in NORMAL_NAMES {
+            push_descriptor(n, ExtraKind::F32);
+        }
+    }
+    for s in &slots {
+        if let Slot::Extra(a, kind) = s {
+            push_descriptor(&extra_name(a), *kind);
+        }
+    }
+    Ok(LasPlan { format_id, slots, descriptors, extra_len })
 }
 
 /// The standard fields of one point record, before encoding.

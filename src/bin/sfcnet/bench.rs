@@ -33,13 +33,47 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
     let pb = sfcnet::progress::bar((sizes.len() * 2 + 12) as u64, "bench", quiet);
-    let mut rows = Vec::new();
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
+    let mut rows = io_rows(clouds.last().cloned().unwrap_or_default(), largest, repeat, &pb)?;
+    rows.extend(classic_rows(&clouds, &sizes, repeat, &pb));
+    let (learned, learned_10k) = learned_rows(&clouds, &sizes, repeat, &pb)?;
+    rows.extend(learned);
+    rows.extend(edgeconv_rows(repeat));
+    rows.extend(architecture_rows(&clouds[0], repeat)?);
+    let vcm = vcm_bin.map(|bin| vcm_row(bin, &clouds[0], repeat)).transpose()?;
+    let vcm_10k = vcm.as_ref().map(|r| r.median_ms);
+    rows.extend(vcm);
+    rows.push(oracle_row(repeat));
+    rows.push(eval_row(repeat)?);
+    for n in [1_000usize, 10_000, 100_000] {
+        rows.push(extract_row(n, if n > 10_000 { repeat.min(3) } else { repeat }));
+        pb.inc(1);
+    }
+    pb.inc(1);
+    pb.finish_and_clear();
+    println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
+    println!("| operation | points | median (ms) | peak heap above start (MiB) |");
+    println!("|---|---:|---:|---:|");
+    for r in rows {
+        println!("| {} | {} | {:.1} | {:.0} |", r.what, r.n, r.median_ms, r.extra_mib);
+    }
+    if let (Some(l), Some(v)) = (learned_10k, vcm_10k) {
+        println!("\nlearned / CGAL VCM at 10k points: {:.1} ms / {:.1} ms = {:.3}", l, v, l / v);
+    }
+    Ok(())
+}
 
-    // File I/O at the largest size.
+/// Writing and reading every format at the largest size.
+fn io_rows(
+    points: Vec<[f32; 3]>,
+    largest: usize,
+    repeat: usize,
+    pb: &indicatif::ProgressBar,
+) -> Result<Vec<Row>, String> {
+    let mut rows = Vec::new();
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
-    let big = PointCloud::try_new(clouds.last().cloned().unwrap_or_default()).map_err(|e| e.to_string())?;
+    let big = PointCloud::try_new(points).map_err(|e| e.to_string())?;
     let cases: [(&str, &str, bool); 7] = [
         ("ply binary", "c.ply", false),
         ("ply ascii", "a.ply", true),
@@ -61,7 +95,13 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         rows.push(Row { what: format!("read {name}"), n: largest, median_ms: r, extra_mib: rm });
         pb.inc(1);
     }
-    for (cloud, &n) in clouds.iter().zip(&sizes) {
+    Ok(rows)
+}
+
+/// kNN and the classic detector at every size.
+fn classic_rows(clouds: &[Vec<[f32; 3]>], sizes: &[usize], repeat: usize, pb: &indicatif::ProgressBar) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for (cloud, &n) in clouds.iter().zip(sizes) {
         let (t, m) = time(repeat, || {
             let idx = NeighborIndex::new(cloud).expect("bench index");
             idx.knn_all(16).expect("bench knn");
@@ -81,9 +121,21 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         });
         pb.inc(1);
     }
+    rows
+}
+
+/// The learned detector at every size, with thinning off, its variants and the accuracy
+/// setting; and its median at 10k points (the ratio to CGAL VCM's).
+fn learned_rows(
+    clouds: &[Vec<[f32; 3]>],
+    sizes: &[usize],
+    repeat: usize,
+    pb: &indicatif::ProgressBar,
+) -> Result<(Vec<Row>, Option<f64>), String> {
+    let mut rows = Vec::new();
     let learned = learned_detector()?;
     let mut learned_10k = None;
-    for (cloud, &n) in clouds.iter().zip(&sizes) {
+    for (cloud, &n) in clouds.iter().zip(sizes) {
         let r = if n >= 1_000_000 { repeat.min(3) } else { repeat };
         let (t, m) = time(r, || {
             sfcnet::detect::detect_cloud(cloud, &learned).expect("bench learned");
@@ -144,42 +196,23 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
         median_ms: t,
         extra_mib: m,
     });
-    rows.extend(edgeconv_rows(repeat));
-    rows.extend(architecture_rows(&clouds[0], repeat)?);
-    let mut vcm_10k = None;
-    if let Some(bin) = vcm_bin {
-        let vcm = crate::vcm::VcmDetector { bin, offset: 0.1, convolution: 0.05, threshold: 0.16 };
-        // One untimed run first, so that a missing or failing harness is an error, not a panic.
-        sfcnet::detect::detect_cloud(&clouds[0], &vcm).map_err(|e| format!("--vcm-bin: {e}"))?;
-        let (t, m) = time(repeat.min(3), || {
-            sfcnet::detect::detect_cloud(&clouds[0], &vcm).expect("bench vcm");
-        });
-        vcm_10k = Some(t);
-        rows.push(Row {
-            what: "CGAL VCM (R 0.1, r 0.05; separate process, text I/O)".into(),
-            n: 10_000,
-            median_ms: t,
-            extra_mib: m,
-        });
-    }
-    rows.push(oracle_row(repeat));
-    rows.push(eval_row(repeat)?);
-    for n in [1_000usize, 10_000, 100_000] {
-        rows.push(extract_row(n, if n > 10_000 { repeat.min(3) } else { repeat }));
-        pb.inc(1);
-    }
-    pb.inc(1);
-    pb.finish_and_clear();
-    println!("threads: {}, repeats: {repeat}", rayon::current_num_threads());
-    println!("| operation | points | median (ms) | peak heap above start (MiB) |");
-    println!("|---|---:|---:|---:|");
-    for r in rows {
-        println!("| {} | {} | {:.1} | {:.0} |", r.what, r.n, r.median_ms, r.extra_mib);
-    }
-    if let (Some(l), Some(v)) = (learned_10k, vcm_10k) {
-        println!("\nlearned / CGAL VCM at 10k points: {:.1} ms / {:.1} ms = {:.3}", l, v, l / v);
-    }
-    Ok(())
+    Ok((rows, learned_10k))
+}
+
+/// CGAL VCM at 10k points (a separate process with text I/O).
+fn vcm_row(bin: std::path::PathBuf, cloud: &[[f32; 3]], repeat: usize) -> Result<Row, String> {
+    let vcm = crate::vcm::VcmDetector { bin, offset: 0.1, convolution: 0.05, threshold: 0.16 };
+    // One untimed run first, so that a missing or failing harness is an error, not a panic.
+    sfcnet::detect::detect_cloud(cloud, &vcm).map_err(|e| format!("--vcm-bin: {e}"))?;
+    let (t, m) = time(repeat.min(3), || {
+        sfcnet::detect::detect_cloud(cloud, &vcm).expect("bench vcm");
+    });
+    Ok(Row {
+        what: "CGAL VCM (R 0.1, r 0.05; separate process, text I/O)".into(),
+        n: 10_000,
+        median_ms: t,
+        extra_mib: m,
+    })
 }
 
 /// The embedded model, or (in a build without one) an untrained network of the default

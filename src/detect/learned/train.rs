@@ -2,7 +2,8 @@
 //! afresh, noised afresh and labelled afresh from its parametric curves; one cloud per Adam
 //! step; validation on a held-out split after every epoch; the best model kept; a checkpoint
 //! (network, optimiser, progress) every few hundred steps so that `--resume` continues a run
-//! that a stopped session interrupted, with the same result as an uninterrupted run.
+//! that was stopped (killed, or ended by `--max-steps`), with the same result as an
+//! uninterrupted run.
 //!
 //! Every random draw is derived from `(seed, epoch, step)`, so a run is deterministic for a seed
 //! (for a fixed thread count: parallel reductions may round differently otherwise).

@@ -233,7 +233,7 @@ pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
                 // where they touch, which the fits fix far better than the ends do.
                 let x = match g[..] {
                     [i, j] if geo[i].1.dot(&geo[j].1) < -CONTINUE_DEG.to_radians().cos() => {
-                        tangent_join(&pieces[ends[i].0].fit.curve, &pieces[ends[j].0].fit.curve, x)
+                        super::fit::tangent_point(&pieces[ends[i].0].fit.curve, &pieces[ends[j].0].fit.curve, x)
                             .filter(|t| (t - x).norm() <= reach)
                             .unwrap_or(x)
                     }
@@ -298,24 +298,6 @@ pub(crate) fn drop_debris(pieces: Vec<Piece>, reach: f64) -> Vec<Piece> {
         })
         .collect();
     pieces.into_iter().zip(keep).filter(|(_, k)| *k).map(|(p, _)| p).collect()
-}
-
-/// Where two tangent-continuous curves touch: the foot of an arc's centre on a line, or the
-/// point on the line of two arcs' centres at the first radius (the one nearer `guess`); `None`
-/// for other pairs.
-fn tangent_join(a: &SharpCurve, b: &SharpCurve, guess: V3) -> Option<V3> {
-    match (a, b) {
-        (SharpCurve::Segment(s), SharpCurve::Circle(c)) | (SharpCurve::Circle(c), SharpCurve::Segment(s)) => {
-            let d = (s.b - s.a).try_normalize(1e-12)?;
-            Some(s.a + d * (c.center - s.a).dot(&d))
-        }
-        (SharpCurve::Circle(c1), SharpCurve::Circle(c2)) => {
-            let u = (c2.center - c1.center).try_normalize(1e-12)?;
-            let (p, q) = (c1.center + u * c1.radius, c1.center - u * c1.radius);
-            Some(if (p - guess).norm() <= (q - guess).norm() { p } else { q })
-        }
-        _ => None,
-    }
 }
 
 /// How far ahead (in corner radii) an open end may reach a corner it points at.

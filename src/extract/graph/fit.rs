@@ -230,6 +230,7 @@ pub(crate) fn segment_chain(pts: &[V3], param: &[f64], sigma: f64, min_points: u
         }
         pieces.reverse();
         refine_cuts(&mut pieces, pts, sigma, min_points.max(3), stride);
+        tangent_cuts(&mut pieces, pts, sigma, min_points.max(3));
         let split_cost: f64 = pieces.iter().map(|p| p.2.cost).sum::<f64>().min(split_cost);
         let keep_split = pieces.len() > 1 && whole.as_ref().is_none_or(|w| split_cost < w.cost);
         if keep_split {
@@ -260,6 +261,85 @@ fn refine_cuts(pieces: &mut [(usize, usize, Fit)], pts: &[V3], sigma: f64, min_p
         {
             pieces[k - 1] = (lo, c, a);
             pieces[k] = (c, hi, b);
+        }
+    }
+}
+
+/// Largest angle between two consecutive pieces' directions at their cut for the cut to be
+/// treated as a tangent join (a line running into an arc, or two arcs). Wide, because the
+/// criterion's cut lets a line take the first part of the arc it runs into and so tilts it.
+pub const TANGENT_DEG: f64 = 35.0;
+/// Largest angle between a line and an arc's plane, or between two arcs' planes, of a tangent
+/// join.
+const COPLANAR_DEG: f64 = 15.0;
+/// Rounds of moving a tangent join's cut to where the two fits touch.
+const TANGENT_ROUNDS: usize = 10;
+
+/// Where two tangent-continuous curves touch: the foot of an arc's centre on a segment's
+/// line, or the point at the first arc's radius on the line through both centres (the one
+/// nearer `guess`). `None` for other types, or when the pair is not tangent within a quarter
+/// of the smaller radius (a line that misses the circle, arcs in different planes).
+pub(crate) fn tangent_point(a: &SharpCurve, b: &SharpCurve, guess: V3) -> Option<V3> {
+    let coplanar = |n1: V3, n2: V3| n1.cross(&n2).norm() <= COPLANAR_DEG.to_radians().sin();
+    match (a, b) {
+        (SharpCurve::Segment(s), SharpCurve::Circle(c)) | (SharpCurve::Circle(c), SharpCurve::Segment(s)) => {
+            let d = (s.b - s.a).try_normalize(1e-12)?;
+            let normal = c.x_axis.cross(&c.y_axis);
+            let foot = s.a + d * (c.center - s.a).dot(&d);
+            let off = (foot - c.center).norm();
+            (d.dot(&normal).abs() <= COPLANAR_DEG.to_radians().sin() && (off - c.radius).abs() <= 0.25 * c.radius)
+                .then_some(foot)
+        }
+        (SharpCurve::Circle(c1), SharpCurve::Circle(c2)) => {
+            let (n1, n2) = (c1.x_axis.cross(&c1.y_axis), c2.x_axis.cross(&c2.y_axis));
+            let gap = (c2.center - c1.center).norm();
+            let tangent = (gap - (c1.radius + c2.radius)).abs().min((gap - (c1.radius - c2.radius).abs()).abs());
+            if !coplanar(n1, n2) || tangent > 0.25 * c1.radius.min(c2.radius) {
+                return None;
+            }
+            let u = (c2.center - c1.center).try_normalize(1e-12)?;
+            let (p, q) = (c1.center + u * c1.radius, c1.center - u * c1.radius);
+            Some(if (p - guess).norm() <= (q - guess).norm() { p } else { q })
+        }
+        _ => None,
+    }
+}
+
+/// The fit of `pts` with the same type as `like` (a segment or an arc).
+fn refit_as(like: &SharpCurve, pts: &[V3], sigma: f64) -> Option<Fit> {
+    let curve = match like {
+        SharpCurve::Segment(_) => SharpCurve::Segment(fit_segment(pts)?),
+        SharpCurve::Circle(_) => SharpCurve::Circle(fit_circle(pts, false)?),
+        _ => return None,
+    };
+    let (cost, rms) = judged(&curve, pts, sigma);
+    rms.is_finite().then_some(Fit { curve, rms, cost })
+}
+
+/// Moves each tangent join's cut to where the two fits touch, and refits both pieces, a few
+/// times. Where a line runs tangentially into an arc, the points within `√(2·r·σ)` of the join
+/// fit either curve within the noise floor, so no criterion can place the cut there; the
+/// fits of the two pieces' other points place it exactly.
+fn tangent_cuts(pieces: &mut [(usize, usize, Fit)], pts: &[V3], sigma: f64, min_points: usize) {
+    let cos_tangent = TANGENT_DEG.to_radians().cos();
+    for k in 1..pieces.len() {
+        for _ in 0..TANGENT_ROUNDS {
+            let (lo, cut, hi) = (pieces[k - 1].0, pieces[k].0, pieces[k].1);
+            let (a, b) = (&pieces[k - 1].2.curve, &pieces[k].2.curve);
+            let (ea, da) = crate::extract::graph::corners::end_of(a, 1);
+            let (eb, db) = crate::extract::graph::corners::end_of(b, 0);
+            if -da.dot(&db) < cos_tangent {
+                break;
+            }
+            let Some(x) = tangent_point(a, b, (ea + eb) / 2.0) else { break };
+            // The first point past the join along the crease.
+            let c = (lo + min_points..=hi.saturating_sub(min_points)).find(|&i| (pts[i] - x).dot(&da) > 0.0);
+            let Some(c) = c.filter(|&c| c != cut) else { break };
+            let (Some(fa), Some(fb)) = (refit_as(a, &pts[lo..c], sigma), refit_as(b, &pts[c..hi], sigma)) else {
+                break;
+            };
+            pieces[k - 1] = (lo, c, fa);
+            pieces[k] = (c, hi, fb);
         }
     }
 }
@@ -588,6 +668,32 @@ mod tests {
 
     fn params(n: usize) -> Vec<f64> {
         (0..n).map(|i| i as f64 / (n - 1) as f64).collect()
+    }
+
+    #[test]
+    fn a_line_running_into_an_arc_is_cut_where_they_touch() {
+        // The line y = 0 from x = -0.6 to 0, then a quarter circle of radius 0.25 about
+        // (0, 0.25, 0) from (0, 0, 0) to (0.25, 0.25, 0): the join is the origin by construction.
+        // Points every 0.01 along both; a noise floor of 0.004, at which a line may take the
+        // arc's first 0.045 (√(2 · 0.25 · 0.004)) within the floor.
+        let r = 0.25;
+        let mut pts: Vec<V3> = (0..60).map(|i| V3::new(-0.6 + 0.01 * i as f64, 0.0, 0.0)).collect();
+        let m = (0.5 * std::f64::consts::PI * r / 0.01).round() as usize;
+        pts.extend((0..=m).map(|i| {
+            let a = 0.5 * std::f64::consts::PI * i as f64 / m as f64;
+            V3::new(r * a.sin(), r - r * a.cos(), 0.0)
+        }));
+        let pts = noisy(pts, 0.001, 7);
+        let n = pts.len();
+        let pieces = segment_chain(&pts, &params(n), 0.004, 4);
+        assert_eq!(pieces.len(), 2, "{pieces:?}");
+        let (SharpCurve::Segment(s), SharpCurve::Circle(c)) = (&pieces[0].2.curve, &pieces[1].2.curve) else {
+            panic!("expected a segment then an arc: {pieces:?}")
+        };
+        // The cut within 1.5 point spacings of the origin, on both pieces' ends.
+        assert!(s.b.norm() < 0.015, "segment ends at {:?}", s.b);
+        assert!(c.point(0.0).norm() < 0.015, "arc starts at {:?}", c.point(0.0));
+        assert!((c.radius - r).abs() < 0.005, "radius {}", c.radius);
     }
 
     #[test]

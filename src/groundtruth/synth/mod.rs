@@ -110,144 +110,155 @@ struct Stack {
 fn rand_kind_profile(rng: &mut ChaCha8Rng, c: V2, r: f64, small: bool) -> Profile {
     let kinds = if small { 6 } else { 11 };
     let rot = rng.random_range(0.0..TAU);
-    let rotv = |v: V2| V2::new(v.x * rot.cos() - v.y * rot.sin(), v.x * rot.sin() + v.y * rot.cos());
-    let poly = |pts: Vec<V2>| {
-        let n = pts.len();
-        Profile { pieces: (0..n).map(|i| Piece::Line(c + rotv(pts[i]), c + rotv(pts[(i + 1) % n]))).collect() }
-    };
     let aspect = rng.random_range(0.45..1.0);
     let (w, h) = (r, r * aspect);
+    let polygon = |pts: Vec<V2>| polygon_profile(c, rot, pts);
     match rng.random_range(0..kinds) {
         0 => Profile { pieces: vec![Piece::circle(c, r * 0.8, rng.random_range(0.0..TAU), TAU)] },
-        1 => {
-            let (x, y) = (rotv(V2::x()), rotv(V2::y()));
-            Profile {
-                pieces: vec![Piece::Arc {
-                    c,
-                    a: r,
-                    b: r * aspect.min(0.8),
-                    x,
-                    y,
-                    start: rng.random_range(0.0..TAU),
-                    sweep: TAU,
-                    circle: false,
-                }],
-            }
-        }
-        2 => poly(vec![V2::new(-w, -h), V2::new(w, -h), V2::new(w, h), V2::new(-w, h)]),
-        3 => {
-            // Rounded rectangle: tangent quarter-circle fillets (smooth vertical blends).
-            let f = rng.random_range(0.1..0.45) * h;
-            let corners = [
-                (V2::new(w, -h), -FRAC_PI_2),
-                (V2::new(w, h), 0.0),
-                (V2::new(-w, h), FRAC_PI_2),
-                (V2::new(-w, -h), PI),
-            ];
-            let arcs: Vec<(Piece, V2, V2)> = corners
-                .iter()
-                .map(|&(corner, a0)| {
-                    let fc = corner - V2::new(corner.x.signum(), corner.y.signum()) * f;
-                    let at = |a: f64| fc + V2::new(a.cos(), a.sin()) * f;
-                    (Piece::circle(fc, f, a0, FRAC_PI_2), at(a0), at(a0 + FRAC_PI_2))
-                })
-                .collect();
-            let mut pieces = Vec::new();
-            for k in 0..4 {
-                pieces.push(arcs[k].0.clone());
-                pieces.push(Piece::Line(arcs[k].2, arcs[(k + 1) % 4].1));
-            }
-            rotate_profile(&Profile { pieces }, c, rot, V2::zeros())
-        }
-        4 => {
-            // Chamfered rectangle: 45° corner cuts (sharp, 45° turns).
-            let ch = rng.random_range(0.1..0.4) * h;
-            poly(vec![
-                V2::new(-w + ch, -h),
-                V2::new(w - ch, -h),
-                V2::new(w, -h + ch),
-                V2::new(w, h - ch),
-                V2::new(w - ch, h),
-                V2::new(-w + ch, h),
-                V2::new(-w, h - ch),
-                V2::new(-w, -h + ch),
-            ])
-        }
-        5 => {
-            // Regular polygon: 3–8 sides have sharp corners, 13–20 only gentle bends.
-            let n = if rng.random_bool(0.5) { rng.random_range(3..9) } else { rng.random_range(13..21) };
-            poly(
-                (0..n)
-                    .map(|i| V2::new((TAU * i as f64 / n as f64).cos(), (TAU * i as f64 / n as f64).sin()) * r)
-                    .collect(),
-            )
-        }
-        6 => {
-            // L-shape (one concave corner).
-            let (a, b) = (rng.random_range(0.3..0.7), rng.random_range(0.3..0.7));
-            poly(vec![
-                V2::new(-w, -h),
-                V2::new(w, -h),
-                V2::new(w, -h + 2.0 * h * b),
-                V2::new(-w + 2.0 * w * a, -h + 2.0 * h * b),
-                V2::new(-w + 2.0 * w * a, h),
-                V2::new(-w, h),
-            ])
-        }
-        7 => {
-            // Slot: two lines and two tangent semicircles.
-            let hh = h * 0.6;
-            let prof = Profile {
-                pieces: vec![
-                    Piece::Line(V2::new(-w + hh, -hh), V2::new(w - hh, -hh)),
-                    Piece::circle(V2::new(w - hh, 0.0), hh, -FRAC_PI_2, PI),
-                    Piece::Line(V2::new(w - hh, hh), V2::new(-w + hh, hh)),
-                    Piece::circle(V2::new(-w + hh, 0.0), hh, FRAC_PI_2, PI),
-                ],
-            };
-            rotate_profile(&prof, c, rot, V2::zeros())
-        }
-        8 => {
-            // D-shape: a circular arc closed by a chord, meeting it at sharp corners.
-            let half = rng.random_range(-0.5f64..0.5).acos();
-            let at = |a: f64| V2::new(a.cos(), a.sin()) * r;
-            let prof = Profile {
-                pieces: vec![Piece::circle(V2::zeros(), r, half, TAU - 2.0 * half), Piece::Line(at(-half), at(half))],
-            };
-            rotate_profile(&prof, c, rot, V2::zeros())
-        }
-        9 => {
-            // Half ellipse with a straight side.
-            let b = r * aspect.min(0.8);
-            let prof = Profile {
-                pieces: vec![
-                    Piece::Arc {
-                        c: V2::zeros(),
-                        a: r,
-                        b,
-                        x: V2::x(),
-                        y: V2::y(),
-                        start: 0.0,
-                        sweep: PI,
-                        circle: false,
-                    },
-                    Piece::Line(V2::new(-r, 0.0), V2::new(r, 0.0)),
-                ],
-            };
-            rotate_profile(&prof, c, rot, V2::new(0.0, -b / 2.0))
-        }
-        _ => {
-            // A periodic cubic B-spline blob.
-            let n = rng.random_range(6..10);
-            let poles = (0..n)
-                .map(|i| {
-                    let t = TAU * i as f64 / n as f64;
-                    c + rotv(V2::new(t.cos(), t.sin() * aspect.max(0.6)) * (r * rng.random_range(0.8..1.25)))
-                })
-                .collect();
-            Profile { pieces: vec![Piece::Spline { poles }] }
-        }
+        1 => ellipse_profile(rng, c, rot, r, aspect),
+        2 => polygon(vec![V2::new(-w, -h), V2::new(w, -h), V2::new(w, h), V2::new(-w, h)]),
+        3 => rounded_rectangle(rng, c, rot, w, h),
+        4 => polygon(chamfered_rectangle(rng, w, h)),
+        5 => polygon(regular_polygon(rng, r)),
+        6 => polygon(l_shape(rng, w, h)),
+        7 => slot(c, rot, w, h),
+        8 => d_shape(rng, c, rot, r),
+        9 => half_ellipse(c, rot, r, aspect),
+        _ => spline_blob(rng, c, rot, r, aspect),
     }
+}
+
+/// Rotates `v` by `rot`.
+fn rotated(v: V2, rot: f64) -> V2 {
+    V2::new(v.x * rot.cos() - v.y * rot.sin(), v.x * rot.sin() + v.y * rot.cos())
+}
+
+/// The closed polygon through `pts` (about the origin), rotated by `rot` and centred at `c`.
+fn polygon_profile(c: V2, rot: f64, pts: Vec<V2>) -> Profile {
+    let n = pts.len();
+    Profile {
+        pieces: (0..n).map(|i| Piece::Line(c + rotated(pts[i], rot), c + rotated(pts[(i + 1) % n], rot))).collect(),
+    }
+}
+
+/// A full ellipse of semi-axes `r` and `r · min(aspect, 0.8)`.
+fn ellipse_profile(rng: &mut ChaCha8Rng, c: V2, rot: f64, r: f64, aspect: f64) -> Profile {
+    let (x, y) = (rotated(V2::x(), rot), rotated(V2::y(), rot));
+    Profile {
+        pieces: vec![Piece::Arc {
+            c,
+            a: r,
+            b: r * aspect.min(0.8),
+            x,
+            y,
+            start: rng.random_range(0.0..TAU),
+            sweep: TAU,
+            circle: false,
+        }],
+    }
+}
+
+/// A rounded rectangle: tangent quarter-circle fillets (smooth vertical blends).
+fn rounded_rectangle(rng: &mut ChaCha8Rng, c: V2, rot: f64, w: f64, h: f64) -> Profile {
+    let f = rng.random_range(0.1..0.45) * h;
+    let corners =
+        [(V2::new(w, -h), -FRAC_PI_2), (V2::new(w, h), 0.0), (V2::new(-w, h), FRAC_PI_2), (V2::new(-w, -h), PI)];
+    let arcs: Vec<(Piece, V2, V2)> = corners
+        .iter()
+        .map(|&(corner, a0)| {
+            let fc = corner - V2::new(corner.x.signum(), corner.y.signum()) * f;
+            let at = |a: f64| fc + V2::new(a.cos(), a.sin()) * f;
+            (Piece::circle(fc, f, a0, FRAC_PI_2), at(a0), at(a0 + FRAC_PI_2))
+        })
+        .collect();
+    let mut pieces = Vec::new();
+    for k in 0..4 {
+        pieces.push(arcs[k].0.clone());
+        pieces.push(Piece::Line(arcs[k].2, arcs[(k + 1) % 4].1));
+    }
+    rotate_profile(&Profile { pieces }, c, rot, V2::zeros())
+}
+
+/// A chamfered rectangle's corners: 45° corner cuts (sharp, 45° turns).
+fn chamfered_rectangle(rng: &mut ChaCha8Rng, w: f64, h: f64) -> Vec<V2> {
+    let ch = rng.random_range(0.1..0.4) * h;
+    vec![
+        V2::new(-w + ch, -h),
+        V2::new(w - ch, -h),
+        V2::new(w, -h + ch),
+        V2::new(w, h - ch),
+        V2::new(w - ch, h),
+        V2::new(-w + ch, h),
+        V2::new(-w, h - ch),
+        V2::new(-w, -h + ch),
+    ]
+}
+
+/// A regular polygon's corners: 3–8 sides have sharp corners, 13–20 only gentle bends.
+fn regular_polygon(rng: &mut ChaCha8Rng, r: f64) -> Vec<V2> {
+    let n = if rng.random_bool(0.5) { rng.random_range(3..9) } else { rng.random_range(13..21) };
+    (0..n).map(|i| V2::new((TAU * i as f64 / n as f64).cos(), (TAU * i as f64 / n as f64).sin()) * r).collect()
+}
+
+/// An L-shape's corners (one concave corner).
+fn l_shape(rng: &mut ChaCha8Rng, w: f64, h: f64) -> Vec<V2> {
+    let (a, b) = (rng.random_range(0.3..0.7), rng.random_range(0.3..0.7));
+    vec![
+        V2::new(-w, -h),
+        V2::new(w, -h),
+        V2::new(w, -h + 2.0 * h * b),
+        V2::new(-w + 2.0 * w * a, -h + 2.0 * h * b),
+        V2::new(-w + 2.0 * w * a, h),
+        V2::new(-w, h),
+    ]
+}
+
+/// A slot: two lines and two tangent semicircles.
+fn slot(c: V2, rot: f64, w: f64, h: f64) -> Profile {
+    let hh = h * 0.6;
+    let prof = Profile {
+        pieces: vec![
+            Piece::Line(V2::new(-w + hh, -hh), V2::new(w - hh, -hh)),
+            Piece::circle(V2::new(w - hh, 0.0), hh, -FRAC_PI_2, PI),
+            Piece::Line(V2::new(w - hh, hh), V2::new(-w + hh, hh)),
+            Piece::circle(V2::new(-w + hh, 0.0), hh, FRAC_PI_2, PI),
+        ],
+    };
+    rotate_profile(&prof, c, rot, V2::zeros())
+}
+
+/// A D-shape: a circular arc closed by a chord, meeting it at sharp corners.
+fn d_shape(rng: &mut ChaCha8Rng, c: V2, rot: f64, r: f64) -> Profile {
+    let half = rng.random_range(-0.5f64..0.5).acos();
+    let at = |a: f64| V2::new(a.cos(), a.sin()) * r;
+    let prof = Profile {
+        pieces: vec![Piece::circle(V2::zeros(), r, half, TAU - 2.0 * half), Piece::Line(at(-half), at(half))],
+    };
+    rotate_profile(&prof, c, rot, V2::zeros())
+}
+
+/// Half an ellipse with a straight side.
+fn half_ellipse(c: V2, rot: f64, r: f64, aspect: f64) -> Profile {
+    let b = r * aspect.min(0.8);
+    let prof = Profile {
+        pieces: vec![
+            Piece::Arc { c: V2::zeros(), a: r, b, x: V2::x(), y: V2::y(), start: 0.0, sweep: PI, circle: false },
+            Piece::Line(V2::new(-r, 0.0), V2::new(r, 0.0)),
+        ],
+    };
+    rotate_profile(&prof, c, rot, V2::new(0.0, -b / 2.0))
+}
+
+/// A periodic cubic B-spline blob.
+fn spline_blob(rng: &mut ChaCha8Rng, c: V2, rot: f64, r: f64, aspect: f64) -> Profile {
+    let n = rng.random_range(6..10);
+    let poles = (0..n)
+        .map(|i| {
+            let t = TAU * i as f64 / n as f64;
+            c + rotated(V2::new(t.cos(), t.sin() * aspect.max(0.6)) * (r * rng.random_range(0.8..1.25)), rot)
+        })
+        .collect();
+    Profile { pieces: vec![Piece::Spline { poles }] }
 }
 
 /// Rotates a profile built around the origin by `rot`, after moving it by `pre`, then centres it at `c`.
