@@ -19,14 +19,16 @@ cargo fmt --all -- --check
 # release (burn's features change with `ndarray`, and each other set rebuilt all of burn).
 features=ndarray
 
-# The library without the CLI's feature compiles none of the binary's own dependencies.
-say "library dependencies (cargo tree --no-default-features)"
-if cargo tree --locked --no-default-features -e normal --depth 1 --prefix none | grep -Eq '^(clap|mimalloc|libc) '; then
-  echo "the library depends on a binary-only crate"; exit 1
+# The library without the default features (the CLI, the C++ API) depends on none of the
+# binary's own crates and on no C++ build, and passes clippy that way too.
+say "library alone (cargo tree and clippy --no-default-features)"
+if cargo tree --locked --no-default-features -e normal,build --depth 1 --prefix none | grep -Eq '^(clap|mimalloc|libc|cxx|cxx-build) '; then
+  echo "the library without default features depends on a binary-only or C++ crate"; exit 1
 fi
 
 say "cargo clippy"
 cargo clippy --locked --all-targets --features "$features" -- -D warnings
+cargo clippy --locked --lib --no-default-features --features "$features" -- -D warnings
 
 # The native layer first: its PCL tool is needed by a Rust cross-check test.
 say "native build (CMake)"

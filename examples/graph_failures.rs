@@ -1,0 +1,123 @@
+//! Why the crease graph's curves miss the true curves: each true curve of the first models of an
+//! ABC-format folder, prepared as `sfcnet eval` prepares it (10 000 points, noise 0.01), is put
+//! in one class by the fitted curves around it at the table's tolerance (0.02):
+//! matched (symmetric Hausdorff within it), few points (under 3 sharp points within 0.01),
+//! broken (two or more fitted pieces on it), fitted longer (a fitted curve covers it and runs
+//! past it), fitted shorter (one piece on it that stops short), or nothing on it (the fitted
+//! curves near it neither lie on it nor cover it: a cut at the wrong place, a wrong type).
+//!
+//! ```sh
+//! cargo run --release --example graph_failures -- data/test 0 20            # true labels and displacement
+//! cargo run --release --example graph_failures -- data/test 0 20 learned    # the embedded model
+//! cargo run --release --example graph_failures -- data/test 4 1 learned -v  # every missed curve
+//! ```
+use std::collections::BTreeMap;
+
+use sfcnet::eval::{EvalParams, prepare};
+use sfcnet::extract::graph::score::{CURVE_TOLERANCE, graph_parts};
+use sfcnet::extract::graph::{GraphParams, crease_graph, point_spacing};
+use sfcnet::geometry::curves::{Curve, SharpCurve, V3};
+use sfcnet::groundtruth::abc::{find_models, load};
+
+/// Directed Hausdorff distance from `a` to `b`, `a` sampled every `step`.
+fn directed(a: &dyn Curve, b: &SharpCurve, step: f64) -> f64 {
+    a.sample(step).iter().map(|p| b.closest(p).distance).fold(0.0, f64::max)
+}
+
+fn ends(c: &SharpCurve) -> String {
+    let (a, b) = (c.curve().point(0.0), c.curve().point(1.0));
+    format!("[{:.3},{:.3},{:.3}]-[{:.3},{:.3},{:.3}]", a.x, a.y, a.z, b.x, b.y, b.z)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [dir, first, count, ..] = args.as_slice() else {
+        return Err("usage: graph_failures DIR FIRST COUNT [learned] [-v]".into());
+    };
+    let (first, count): (usize, usize) = (first.parse()?, count.parse()?);
+    let verbose = args.iter().any(|a| a == "-v");
+    let detector = if args.iter().any(|a| a == "learned") {
+        Some(sfcnet::detect::DetectorConfig::default().build()?)
+    } else {
+        None
+    };
+    let models = find_models(dir.as_ref())?;
+    let params = EvalParams::default();
+    let tol = CURVE_TOLERANCE;
+    let mut classes = BTreeMap::<&str, (usize, f64)>::new();
+    for (i, (obj, yml)) in models.iter().enumerate().skip(first).take(count) {
+        let p = prepare(obj, &load(obj, yml)?, i, &params)?;
+        let pts: Vec<[f32; 3]> = match &detector {
+            Some(d) => {
+                let f = sfcnet::detect::detect_cloud(&p.points, d.as_ref())?;
+                f.consolidated.iter().zip(&f.detection.sharp).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
+            }
+            None => p
+                .points
+                .iter()
+                .zip(&p.truth.displacement)
+                .zip(&p.truth.sharp)
+                .filter(|(_, s)| **s)
+                .map(|((q, d), _)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]])
+                .collect(),
+        };
+        let g = crease_graph(&pts, point_spacing(&p.points), &GraphParams::default());
+        let (fitted, _) = graph_parts(&g);
+        let truth = p.index.curves();
+        println!(
+            "model {i} ({}): {} sharp points, {} true curves, {} fitted",
+            obj.display(),
+            pts.len(),
+            truth.len(),
+            fitted.len()
+        );
+        for (j, t) in truth.iter().enumerate() {
+            let near = pts
+                .iter()
+                .filter(|q| t.closest(&V3::new(q[0] as f64, q[1] as f64, q[2] as f64)).distance < 0.01)
+                .count();
+            let (mut on, mut covers, mut best) = (0, 0, (f64::INFINITY, None));
+            for f in &fitted {
+                if t.closest(&f.curve().point(0.5)).distance > 0.1 && f.closest(&t.curve().point(0.5)).distance > 0.1 {
+                    continue;
+                }
+                let (ft, tf) = (directed(f.curve(), t, tol / 5.0), directed(t.curve(), f, tol / 5.0));
+                on += usize::from(ft <= tol);
+                covers += usize::from(tf <= tol);
+                if ft.max(tf) < best.0 {
+                    best = (ft.max(tf), Some(f));
+                }
+            }
+            let class = if best.0 <= tol {
+                "matched"
+            } else if near < 3 {
+                "few points"
+            } else if on >= 2 {
+                "broken"
+            } else if covers > 0 {
+                "fitted longer"
+            } else if on == 1 {
+                "fitted shorter"
+            } else {
+                "nothing on it"
+            };
+            let e = classes.entry(class).or_default();
+            e.0 += 1;
+            e.1 += t.curve().length();
+            if verbose && class != "matched" {
+                let nearest = best.1.map_or("-".into(), |f| format!("{} {} at {:.3}", f.kind(), ends(f), best.0));
+                println!(
+                    "  true {j}: {} {} ({near} points near): {class}; nearest fitted: {nearest}",
+                    t.kind(),
+                    ends(t)
+                );
+            }
+        }
+    }
+    println!("| class | true curves | their length |");
+    println!("|---|---:|---:|");
+    for (k, (n, len)) in classes {
+        println!("| {k} | {n} | {len:.1} |");
+    }
+    Ok(())
+}
