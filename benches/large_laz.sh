@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Time and peak memory of `sfcnet info` (read) and `sfcnet detect` (read, detect with the
-# default call, write LAZ) on LAZ files of N points written by laspy/lazrs: points on the faces
-# of a 100 m box at UTM-like coordinates (scale 1 mm), intensity, classification, GPS time.
-# Usage: bash benches/large_laz.sh [N ...]   (default: 1000000 10000000)
+# default call, write LAZ), in memory (`--stream off`) and streamed in chunks (`--stream on`),
+# on LAZ files of N points written by laspy/lazrs: points on the faces of a 100 m box at
+# UTM-like coordinates (scale 1 mm), intensity, classification, GPS time. The two detections'
+# outputs are compared byte for byte.
+# Usage: bash benches/large_laz.sh [N ...]   (default: 1000000 10000000); above MEMORY_MAX
+# points (default 20000000) only the streamed detection runs.
 # Prints a Markdown table; needs laspy and lazrs (scripts/setup.sh) and /usr/bin/time.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -37,10 +40,18 @@ with laspy.open(out, mode="w", header=h) as w:
         w.write_points(p)
 PY
   mb=$(du -m "$dir/in.laz" | cut -f1)
-  for step in read detect; do
-    if [ "$step" = read ]; then cmd=("$bin" -q info "$dir/in.laz"); else cmd=("$bin" -q detect "$dir/in.laz" -o "$dir/out.laz"); fi
+  steps=(read "detect, in memory" "detect, streamed")
+  [ "$n" -le "${MEMORY_MAX:-20000000}" ] || steps=(read "detect, streamed")
+  for step in "${steps[@]}"; do
+    case "$step" in
+      read) cmd=("$bin" -q info "$dir/in.laz") ;;
+      "detect, in memory") cmd=("$bin" -q detect "$dir/in.laz" -o "$dir/memory.laz" --stream off) ;;
+      *) cmd=("$bin" -q detect "$dir/in.laz" -o "$dir/streamed.laz" --stream on) ;;
+    esac
     /usr/bin/time -f "%e %M" -o "$dir/t" "${cmd[@]}" > /dev/null
     read -r wall kb < "$dir/t"
     echo "| $n | $mb | $step | $wall | $((kb / 1024)) |"
   done
+  [ ! -e "$dir/memory.laz" ] || cmp -s "$dir/memory.laz" "$dir/streamed.laz" || echo "| $n | | the streamed output differs from the in-memory one | | |"
+  rm -f "$dir/memory.laz" "$dir/streamed.laz"
 done

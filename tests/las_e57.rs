@@ -394,3 +394,104 @@ fn an_e57_spherical_scan_is_posed_and_its_invalid_returns_counted() {
     assert!(c.attribute("scan").is_none(), "one scan: no scan index");
     assert!(read_e57(&path, Some(1)).unwrap_err().to_string().contains("holds 1 scans"));
 }
+
+/// A LAZ file of a box at UTM-like coordinates with normals, intensity, a flag that only the
+/// last points set, and an extra dimension, as `write_las` writes it.
+fn attributed_laz(path: &Path, n: usize) -> PointCloud {
+    let pts = box_points(n, [4.1e5, 5.2e6, 120.0], 8.0, 5);
+    let mut c = PointCloud::from_world(&pts, None).unwrap();
+    c.set_normals(Some((0..n).map(|i| [(i % 3) as f32, 0.5, -1.0]).collect())).unwrap();
+    let u16s: Vec<u8> = (0..n).map(|i| ((i * 7919) % 65536) as u16).flat_map(u16::to_le_bytes).collect();
+    c.add_attribute(Attribute::from_le_bytes("intensity", Scalar::U16, u16s).unwrap()).unwrap();
+    c.add_attribute(Attribute::from_u8("withheld", (0..n).map(|i| u8::from(i + 3 >= n)).collect())).unwrap();
+    c.add_attribute(Attribute::from_f32("range", &(0..n).map(|i| i as f32 * 0.25).collect::<Vec<_>>())).unwrap();
+    write_las(path, &c, &LasWriteOptions { compress: true, scale: Some([1e-4; 3]), ..Default::default() }).unwrap();
+    c
+}
+
+#[test]
+fn las_chunks_together_are_the_whole_file() {
+    // The chunks of a streamed read share the whole file's origin, grid and attributes (a
+    // flag that only the last points set exists in the first chunk too), and their points
+    // are the whole read's, byte for byte.
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("a.laz");
+    attributed_laz(&path, 5000);
+    let whole = read_las(&path).unwrap();
+    let mut chunks = sfcnet::io::LasChunks::open(&path, true).unwrap();
+    assert_eq!(chunks.len(), 5000);
+    assert_eq!(chunks.origin(), whole.origin());
+    assert_eq!(chunks.bounds(), whole.bounds());
+    for round in 0..2 {
+        let mut positions = Vec::new();
+        let mut normals = Vec::new();
+        let mut columns: Vec<(String, Scalar, Vec<f64>)> = Vec::new();
+        let mut count = 0;
+        while let Some(c) = chunks.next_chunk(777).unwrap() {
+            count += 1;
+            assert_eq!(c.origin(), whole.origin());
+            assert_eq!(c.quantization(), whole.quantization());
+            let names: Vec<&str> = c.attributes().iter().map(|a| a.name()).collect();
+            let want: Vec<&str> = whole.attributes().iter().map(|a| a.name()).collect();
+            assert_eq!(names, want, "chunk {count}");
+            positions.extend_from_slice(c.positions());
+            normals.extend_from_slice(c.normals().expect("every chunk has the normals"));
+            if columns.is_empty() {
+                columns = c.attributes().iter().map(|a| (a.name().to_string(), a.scalar(), Vec::new())).collect();
+            }
+            for (col, a) in columns.iter_mut().zip(c.attributes()) {
+                assert_eq!(a.scalar(), col.1);
+                col.2.extend(a.to_f64());
+            }
+        }
+        assert_eq!(count, 5000usize.div_ceil(777), "round {round}");
+        assert_eq!(positions, whole.positions());
+        assert_eq!(normals, whole.normals().unwrap());
+        for (name, _, values) in &columns {
+            assert_eq!(values, &whole.attribute(name).unwrap().to_f64(), "`{name}`");
+        }
+        chunks.rewind().unwrap();
+    }
+}
+
+#[test]
+fn a_streamed_detection_writes_the_file_the_in_memory_one_writes() {
+    // The same LAZ detected in memory and streamed in chunks of 3000 points gives the same
+    // output file byte for byte: labels, scores, displacements, every input field. Thinning
+    // to 10 000 points makes the 24 000-point cloud take the thinned subsample and target
+    // paths that a large scan takes.
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.laz");
+    attributed_laz(&input, 24_000);
+    let run = |out: &str, extra: &[&str]| -> Vec<u8> {
+        let path = d.path().join(out);
+        let st = Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+            .args(["-q", "detect"])
+            .arg(&input)
+            .arg("-o")
+            .arg(&path)
+            .args(["--thin", "10000"])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+        std::fs::read(&path).unwrap()
+    };
+    let memory = run("memory.laz", &["--stream", "off"]);
+    let streamed = run("streamed.laz", &["--stream", "on", "--chunk-points", "3000"]);
+    let back = read_cloud(&d.path().join("streamed.laz"), None).unwrap();
+    let sharp = back.attribute("sharp").unwrap().to_f64().iter().filter(|&&v| v != 0.0).count();
+    assert!(sharp > 500 && sharp < 12_000, "{sharp} of 24000 points sharp on a box");
+    assert!(memory == streamed, "the streamed output differs from the in-memory one");
+    // Streaming needs LAS in and out.
+    let st = Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+        .args(["-q", "detect"])
+        .arg(&input)
+        .arg("-o")
+        .arg(d.path().join("x.ply"))
+        .args(["--stream", "on"])
+        .output()
+        .unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("--stream on needs LAS/LAZ"));
+}

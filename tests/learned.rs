@@ -1003,3 +1003,62 @@ fn the_host_pass_is_the_burn_pass() {
     assert!(HostNet::new(&SfcNet::new(false, &w, 1, &device("flex").unwrap())).is_none());
     assert!(HostNet::new(&SfcNet::new(true, &w, 1, &device("flex").unwrap())).is_none());
 }
+
+#[test]
+fn a_cloud_streamed_in_chunks_gets_the_whole_clouds_answer() {
+    // The embedded model on a 20 000-point box thinned to 10 000 points (so the subsample and
+    // the refinement's targets are the thinned ones a large scan gets), with three passes and
+    // the refinement, and with one pass without it: a streamed detection, in chunks of any
+    // size, gives every point the label, score and displacement of the whole-cloud detection.
+    let pts = box_cloud(20_000, 4);
+    for (passes, refine) in [(3, true), (1, false)] {
+        let det = LearnedDetector::embedded()
+            .unwrap()
+            .with_passes(passes)
+            .unwrap()
+            .with_thinning(Some(10_000))
+            .unwrap()
+            .with_refinement(refine.then(Default::default))
+            .unwrap();
+        let whole = det.detect_normalized(&pts).unwrap();
+        let sharp = whole.sharp_count();
+        assert!(sharp > 500 && sharp < 10_000, "{sharp} sharp points on a box");
+        // 4 999 leaves a last chunk of four points (padded to the rows gemm sums alike).
+        for chunk in [333, 4999, 20_000] {
+            let mut sampler = det.stream_sampler(pts.len()).unwrap();
+            for c in pts.chunks(chunk) {
+                sampler.push(c).unwrap();
+            }
+            let streamed = sampler.finish().unwrap();
+            let mut got = sfcnet::detect::Detection::default();
+            for c in pts.chunks(chunk) {
+                let d = streamed.detect_chunk(c).unwrap();
+                got.sharp.extend(d.sharp);
+                got.score.extend(d.score);
+                got.displacement.extend(d.displacement);
+            }
+            let diff = |a: &[f32], b: &[f32]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+            let ds: Vec<f32> = got.displacement.iter().flatten().copied().collect();
+            let dw: Vec<f32> = whole.displacement.iter().flatten().copied().collect();
+            let worst = got.score.iter().zip(&whole.score).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+            assert!(
+                got == whole,
+                "{passes} passes, refinement {refine}, chunks of {chunk}: {} labels, {} scores (by up to {worst}), {} displacement components differ",
+                got.sharp.iter().zip(&whole.sharp).filter(|(a, b)| a != b).count(),
+                diff(&got.score, &whole.score),
+                diff(&ds, &dw)
+            );
+        }
+    }
+    // A stream that does not hold the points it announced, and one without thinning.
+    let det = LearnedDetector::embedded().unwrap();
+    let mut sampler = det.stream_sampler(10).unwrap();
+    assert!(sampler.push(&pts[..11]).is_err(), "more points than announced");
+    let mut sampler = det.stream_sampler(10).unwrap();
+    sampler.push(&pts[..9]).unwrap();
+    assert!(sampler.finish().is_err(), "fewer points than announced");
+    let mut sampler = det.stream_sampler(10).unwrap();
+    assert!(matches!(sampler.push(&[[f32::NAN, 0.0, 0.0]]), Err(sfcnet::detect::learned::LearnedError::NonFinite(0))));
+    assert!(det.with_thinning(None).unwrap().stream_sampler(10).is_err(), "no thinning");
+    assert!(LearnedDetector::embedded().unwrap().stream_sampler(0).is_err(), "no point");
+}

@@ -169,26 +169,34 @@ impl DetectorConfig {
                 };
                 Ok(Box::new(ClassicDetector::new(ClassicParams { k: self.k, threshold })))
             }
-            Method::Learned => {
-                let dev = learned::device(&self.backend).map_err(ConfigError::Model)?;
-                let det = match &self.model {
-                    ModelSource::Embedded => LearnedDetector::embedded_on(dev),
-                    ModelSource::File(p) => LearnedDetector::from_file(p, dev),
-                }
-                .map_err(ConfigError::Model)?;
-                let bad = |name| move |e: LearnedError| invalid(name, e.to_string());
-                let det = det.with_passes(self.passes).map_err(bad("passes"))?;
-                let det = match self.thinning {
-                    Thinning::Model => det,
-                    Thinning::Off => det.with_thinning(None).map_err(bad("thinning"))?,
-                    Thinning::To(n) => det.with_thinning(Some(n)).map_err(bad("thinning"))?,
-                };
-                let det = det.with_refinement(self.refine.then(Refinement::default)).map_err(bad("refine"))?;
-                Ok(match self.threshold {
-                    Some(t) => Box::new(det.with_threshold(t).map_err(bad("threshold"))?),
-                    None => Box::new(det),
-                })
-            }
+            Method::Learned => Ok(Box::new(self.build_learned()?)),
+        }
+    }
+
+    /// The learned detector of this configuration, whatever [`DetectorConfig::method`] says
+    /// (for what only it does, such as [`LearnedDetector::stream_sampler`]).
+    ///
+    /// # Errors
+    /// As [`DetectorConfig::build`].
+    pub fn build_learned(&self) -> Result<LearnedDetector, ConfigError> {
+        let invalid = |name: &'static str, reason: String| ConfigError::Invalid { name, reason };
+        let dev = learned::device(&self.backend).map_err(ConfigError::Model)?;
+        let det = match &self.model {
+            ModelSource::Embedded => LearnedDetector::embedded_on(dev),
+            ModelSource::File(p) => LearnedDetector::from_file(p, dev),
+        }
+        .map_err(ConfigError::Model)?;
+        let bad = |name| move |e: LearnedError| invalid(name, e.to_string());
+        let det = det.with_passes(self.passes).map_err(bad("passes"))?;
+        let det = match self.thinning {
+            Thinning::Model => det,
+            Thinning::Off => det.with_thinning(None).map_err(bad("thinning"))?,
+            Thinning::To(n) => det.with_thinning(Some(n)).map_err(bad("thinning"))?,
+        };
+        let det = det.with_refinement(self.refine.then(Refinement::default)).map_err(bad("refine"))?;
+        match self.threshold {
+            Some(t) => det.with_threshold(t).map_err(bad("threshold")),
+            None => Ok(det),
         }
     }
 }

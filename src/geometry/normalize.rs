@@ -38,17 +38,24 @@ impl Normalization {
     /// ```
     pub fn fit(points: &[[f32; 3]]) -> Result<Normalization, NormalizeError> {
         let first = points.first().ok_or(NormalizeError::Empty)?;
-        let mut lo = first.map(f64::from);
-        let mut hi = lo;
+        let (mut lo, mut hi) = (*first, *first);
         for p in points {
             for a in 0..3 {
-                lo[a] = lo[a].min(p[a] as f64);
-                hi[a] = hi[a].max(p[a] as f64);
+                lo[a] = lo[a].min(p[a]);
+                hi[a] = hi[a].max(p[a]);
             }
         }
+        Ok(Normalization::from_bounds(lo, hi))
+    }
+
+    /// The transform that puts a cloud with bounding box `lo`..`hi` into [-1,1]^3: the same as
+    /// [`Normalization::fit`] on the cloud, for a reader that knows the bounds without holding
+    /// the points.
+    pub fn from_bounds(lo: [f32; 3], hi: [f32; 3]) -> Normalization {
+        let (lo, hi) = (lo.map(f64::from), hi.map(f64::from));
         let center = [0, 1, 2].map(|a| 0.5 * (lo[a] + hi[a]));
         let half = (0..3).map(|a| 0.5 * (hi[a] - lo[a])).fold(0.0, f64::max);
-        Ok(Normalization { center, scale: if half > 0.0 { half } else { 1.0 } })
+        Normalization { center, scale: if half > 0.0 { half } else { 1.0 } }
     }
 
     /// Maps an original point into the normalised frame.

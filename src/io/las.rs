@@ -141,6 +141,17 @@ struct ExtraDim {
     offset: Option<f64>,
 }
 
+impl ExtraDim {
+    /// The value of this dimension in a point's extra bytes, scaled and offset (NaN for
+    /// undocumented bytes).
+    fn value(&self, bytes: &[u8]) -> f64 {
+        self.kind.map_or(f64::NAN, |k| {
+            k.decode(&bytes[self.start..self.start + self.size]) * self.scale.unwrap_or(1.0)
+                + self.offset.unwrap_or(0.0)
+        })
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum ExtraKind {
     U8,
@@ -298,6 +309,57 @@ fn parse_extra_dims(path: &Path, vlr: &Vlr, available: usize) -> Result<Vec<Extr
 /// [`IoError`] naming the file and the place: the header, a VLR, or the point where the data end
 /// or stop decoding.
 pub fn read_las(path: &Path) -> Result<PointCloud, IoError> {
+    let mut las = open_las(path)?;
+    let total = las.total;
+    let progress = crate::progress::bar(total, "reading LAS", total < 1_000_000);
+    let mut ints: Vec<[i32; 3]> = Vec::new();
+    let mut cols = Columns::new(&las.format, &las.extra);
+    let layout = layout_of(&las.format);
+    while las.done < total {
+        las.next_batch(path, total - las.done, |rec, extra| {
+            ints.push([i32_at(rec, 0), i32_at(rec, 4), i32_at(rec, 8)]);
+            cols.push(rec, &layout, extra);
+        })?;
+        progress.set_position(las.done);
+    }
+    progress.finish_and_clear();
+    if ints.is_empty() {
+        return Ok(PointCloud::default());
+    }
+    let origin = grid_origin(&ints, las.grid);
+    let cloud = cloud_at_origin(&ints, las.grid, origin).map_err(|e| malformed(path, "point data", e))?;
+    drop(ints);
+    let schema = cols.schema();
+    cols.into_cloud(cloud, &las.extra, &schema).map_err(|e| malformed(path, "point data", e))
+}
+
+/// The number of points the header of LAS/LAZ file `path` declares (read from the header
+/// alone).
+///
+/// # Errors
+/// An unreadable file, or one that is not LAS.
+pub fn las_point_count(path: &Path) -> Result<u64, IoError> {
+    let mut file = File::open(path).map_err(|e| os(path, e))?;
+    Ok(read_layout(path, &mut file)?.count)
+}
+
+/// An opened LAS/LAZ file: its decoder, what the header says about the points, and how many
+/// have been decoded.
+struct OpenLas {
+    reader: Reader,
+    batch: las::PointData,
+    format: LasFormat,
+    grid: Quantization,
+    extra: Vec<ExtraDim>,
+    total: u64,
+    done: u64,
+    /// Points per decoded batch: its bytes stay under 64 MiB whatever the record length.
+    batch_points: u64,
+}
+
+/// Opens `path` and checks its header (signature, where the points start, that an
+/// uncompressed file holds as many records as it declares, the grid, the Extra Bytes VLR).
+fn open_las(path: &Path) -> Result<OpenLas, IoError> {
     let mut file = File::open(path).map_err(|e| os(path, e))?;
     let layout = read_layout(path, &mut file)?;
     let file_len = file.metadata().map_err(|e| os(path, e))?.len();
@@ -323,7 +385,7 @@ pub fn read_las(path: &Path) -> Result<PointCloud, IoError> {
             ));
         }
     }
-    let mut reader = guard(path, "header", || Reader::new(BufReader::new(file)))?;
+    let reader = guard(path, "header", || Reader::new(BufReader::new(file)))?;
     let header = reader.header().clone();
     let format = *header.point_format();
     let t = header.transforms();
@@ -340,18 +402,20 @@ pub fn read_las(path: &Path) -> Result<PointCloud, IoError> {
         None => Vec::new(),
     };
     let total = header.number_of_points();
-
-    let progress = crate::progress::bar(total, "reading LAS", total < 1_000_000);
-    let mut ints: Vec<[i32; 3]> = Vec::new();
-    let mut cols = Columns::new(&format, &extra);
-    let mut batch = PointDataBuilder::new().for_header(&header).build();
-    let mut done = 0u64;
-    // A batch's bytes stay under 64 MiB whatever the record length (up to 64 KiB per point).
+    let batch = PointDataBuilder::new().for_header(&header).build();
     let batch_points = BATCH.min((64 << 20) / u64::from(format.len().max(1))).max(1);
-    while done < total {
-        let n =
-            guard(path, &format!("point {done}"), || reader.fill_points(batch_points.min(total - done), &mut batch))?;
-        if n == 0 {
+    Ok(OpenLas { reader, batch, format, grid, extra, total, done: 0, batch_points })
+}
+
+impl OpenLas {
+    /// Decodes the next batch of at most `max` points and hands `f` each raw record.
+    fn next_batch(&mut self, path: &Path, max: u64, mut f: impl FnMut(&[u8], &[ExtraDim])) -> Result<u64, IoError> {
+        let (done, total) = (self.done, self.total);
+        let want = self.batch_points.min(max).min(total - done);
+        let batch = &mut self.batch;
+        let reader = &mut self.reader;
+        let n = guard(path, &format!("point {done}"), || reader.fill_points(want, batch))?;
+        if n == 0 && want > 0 {
             return Err(malformed(
                 path,
                 format!("point {done}"),
@@ -360,19 +424,142 @@ pub fn read_las(path: &Path) -> Result<PointCloud, IoError> {
         }
         let len = batch.record_len();
         for rec in batch.raw_bytes().chunks_exact(len) {
-            ints.push([i32_at(rec, 0), i32_at(rec, 4), i32_at(rec, 8)]);
-            cols.push(rec, &layout_of(&format), &extra);
+            f(rec, &self.extra);
         }
-        done += n;
-        progress.set_position(done);
+        self.done += n;
+        Ok(n)
     }
-    progress.finish_and_clear();
-    if ints.is_empty() {
-        return Ok(PointCloud::default());
+}
+
+/// What every chunk of a streamed file must agree on, decided from the whole file: which flag
+/// attributes exist (those some point sets) and whether the normals are kept (all finite).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Schema {
+    flags: [bool; 7],
+    normals: bool,
+}
+
+/// A LAS or LAZ file read in chunks, for clouds too large to hold ([`read_las`] reads the
+/// whole file at once). Opening reads the file once for what the chunks must agree on (the
+/// integer bounding box, which places the local frame's origin, which flags are set, whether
+/// normals are finite), so that every chunk has the origin, grid and attributes that
+/// [`read_las`] gives the whole file, and its points are those points exactly.
+pub struct LasChunks {
+    path: std::path::PathBuf,
+    las: OpenLas,
+    layout: RecordLayout,
+    origin: [f64; 3],
+    int_bounds: Option<([i32; 3], [i32; 3])>,
+    schema: Schema,
+}
+
+impl LasChunks {
+    /// Opens `path` and reads it once through (with a progress bar unless `quiet`).
+    ///
+    /// # Errors
+    /// As [`read_las`].
+    pub fn open(path: &Path, quiet: bool) -> Result<LasChunks, IoError> {
+        let mut las = open_las(path)?;
+        let layout = layout_of(&las.format);
+        let total = las.total;
+        let normal_dims: Vec<usize> = (0..las.extra.len())
+            .filter(|&k| las.extra[k].kind.is_some() && NORMAL_NAMES.contains(&las.extra[k].name.as_str()))
+            .collect();
+        let has_normals = NORMAL_NAMES.iter().all(|n| normal_dims.iter().any(|&k| las.extra[k].name == *n));
+        let mut schema = Schema { flags: [false; 7], normals: has_normals };
+        let mut bounds: Option<([i32; 3], [i32; 3])> = None;
+        let progress = crate::progress::bar(total, "scanning LAS", quiet);
+        while las.done < total {
+            las.next_batch(path, total - las.done, |rec, extra| {
+                let p = [i32_at(rec, 0), i32_at(rec, 4), i32_at(rec, 8)];
+                let (lo, hi) = bounds.get_or_insert((p, p));
+                for a in 0..3 {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
+                for (set, v) in schema.flags.iter_mut().zip(record_flags(rec, &layout)) {
+                    *set |= v != 0;
+                }
+                if schema.normals {
+                    let bytes = &rec[layout.extra..];
+                    schema.normals = normal_dims.iter().all(|&k| (extra[k].value(bytes) as f32).is_finite());
+                }
+            })?;
+            progress.set_position(las.done);
+        }
+        progress.finish_and_clear();
+        let origin = match bounds {
+            Some((lo, hi)) => origin_of_int_bounds(lo, hi, las.grid),
+            None => [0.0; 3],
+        };
+        let las = open_las(path)?;
+        Ok(LasChunks { path: path.to_path_buf(), las, layout, origin, int_bounds: bounds, schema })
     }
-    let cloud = cloud_from_grid(&ints, grid).map_err(|e| malformed(path, "point data", e))?;
-    drop(ints);
-    cols.into_cloud(cloud, &extra).map_err(|e| malformed(path, "point data", e))
+
+    /// Number of points the file holds.
+    pub fn len(&self) -> u64 {
+        self.las.total
+    }
+
+    /// Whether the file holds no point.
+    pub fn is_empty(&self) -> bool {
+        self.las.total == 0
+    }
+
+    /// The file's integer grid.
+    pub fn quantization(&self) -> Quantization {
+        self.las.grid
+    }
+
+    /// The local frame's origin that every chunk's positions are relative to.
+    pub fn origin(&self) -> [f64; 3] {
+        self.origin
+    }
+
+    /// The bounding box of every point's local f32 position (the same as the whole cloud's
+    /// [`PointCloud::bounds`]), or `None` for an empty file.
+    pub fn bounds(&self) -> Option<([f32; 3], [f32; 3])> {
+        // The local position is monotone in the integer coordinate, so the extremes map to the
+        // extremes.
+        let (lo, hi) = self.int_bounds?;
+        let local = |p: [i32; 3]| local_position(&p, self.las.grid, self.origin);
+        Some((local(lo), local(hi)))
+    }
+
+    /// Starts again at the first point.
+    ///
+    /// # Errors
+    /// As [`read_las`].
+    pub fn rewind(&mut self) -> Result<(), IoError> {
+        self.las = open_las(&self.path)?;
+        Ok(())
+    }
+
+    /// The next chunk of at most `max` points (`None` after the last), as a cloud with the
+    /// whole file's origin, grid and attributes.
+    ///
+    /// # Errors
+    /// As [`read_las`].
+    pub fn next_chunk(&mut self, max: usize) -> Result<Option<PointCloud>, IoError> {
+        let left = self.las.total - self.las.done;
+        if left == 0 {
+            return Ok(None);
+        }
+        let want = (max.max(1) as u64).min(left);
+        let mut ints: Vec<[i32; 3]> = Vec::with_capacity(want as usize);
+        let mut cols = Columns::new(&self.las.format, &self.las.extra);
+        let end = self.las.done + want;
+        while self.las.done < end {
+            let layout = &self.layout;
+            self.las.next_batch(&self.path, end - self.las.done, |rec, extra| {
+                ints.push([i32_at(rec, 0), i32_at(rec, 4), i32_at(rec, 8)]);
+                cols.push(rec, layout, extra);
+            })?;
+        }
+        let path = &self.path;
+        let cloud = cloud_at_origin(&ints, self.las.grid, self.origin).map_err(|e| malformed(path, "point data", e))?;
+        cols.into_cloud(cloud, &self.las.extra, &self.schema).map_err(|e| malformed(path, "point data", e)).map(Some)
+    }
 }
 
 fn i32_at(b: &[u8], o: usize) -> i32 {
@@ -428,8 +615,9 @@ fn guard<T>(path: &Path, at: &str, f: impl FnOnce() -> las::Result<T>) -> Result
     }
 }
 
-/// Local f32 positions about the grid-snapped centre of the integer coordinates.
-fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
+/// The local frame's origin for integer coordinates `ints` on `grid`: the grid-snapped centre
+/// of their bounding box.
+fn grid_origin(ints: &[[i32; 3]], grid: Quantization) -> [f64; 3] {
     let (mut lo, mut hi) = (ints[0], ints[0]);
     for p in ints {
         for a in 0..3 {
@@ -437,11 +625,29 @@ fn cloud_from_grid(ints: &[[i32; 3]], grid: Quantization) -> Result<PointCloud, 
             hi[a] = hi[a].max(p[a]);
         }
     }
-    let world = |a: usize, n: f64| grid.offset[a] + grid.scale[a] * n;
-    let lo_w: [f64; 3] = std::array::from_fn(|a| world(a, lo[a] as f64));
-    let hi_w: [f64; 3] = std::array::from_fn(|a| world(a, hi[a] as f64));
-    let origin = crate::geometry::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid));
-    let local = ints.iter().map(|p| std::array::from_fn(|a| (world(a, p[a] as f64) - origin[a]) as f32)).collect();
+    origin_of_int_bounds(lo, hi, grid)
+}
+
+/// [`grid_origin`] from the integer bounding box.
+fn origin_of_int_bounds(lo: [i32; 3], hi: [i32; 3], grid: Quantization) -> [f64; 3] {
+    let world = |a: usize, n: i32| grid.offset[a] + grid.scale[a] * n as f64;
+    let lo_w: [f64; 3] = std::array::from_fn(|a| world(a, lo[a]));
+    let hi_w: [f64; 3] = std::array::from_fn(|a| world(a, hi[a]));
+    crate::geometry::cloud::origin_for_bounds(lo_w, hi_w, Some(&grid))
+}
+
+/// The local f32 position of integer coordinates `p` on `grid` about `origin`.
+fn local_position(p: &[i32; 3], grid: Quantization, origin: [f64; 3]) -> [f32; 3] {
+    std::array::from_fn(|a| (grid.offset[a] + grid.scale[a] * p[a] as f64 - origin[a]) as f32)
+}
+
+/// A cloud of integer coordinates `ints` on `grid`, held about `origin`.
+fn cloud_at_origin(
+    ints: &[[i32; 3]],
+    grid: Quantization,
+    origin: [f64; 3],
+) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
+    let local = ints.iter().map(|p| local_position(p, grid, origin)).collect();
     let mut cloud = PointCloud::try_new(local)?;
     cloud.set_origin(origin)?;
     cloud.set_quantization(Some(grid));
@@ -488,15 +694,13 @@ impl Columns {
     /// Decodes one raw record (LAS 1.4 R15, tables 7-17) into the columns.
     fn push(&mut self, rec: &[u8], at: &RecordLayout, extra: &[ExtraDim]) {
         self.intensity.push(u16_at(rec, 12));
-        let flags = if at.extended {
+        if at.extended {
             self.return_number.push(rec[14] & 0x0f);
             self.number_of_returns.push(rec[14] >> 4);
             self.classification.push(rec[16]);
             self.scan_angle.push((f64::from(i16_at(rec, 18)) * 0.006) as f32);
             self.user_data.push(rec[17]);
             self.point_source_id.push(u16_at(rec, 20));
-            let b = rec[15];
-            [b & 1, (b >> 1) & 1, (b >> 2) & 1, (b >> 3) & 1, (b >> 6) & 1, b >> 7, (b >> 4) & 3]
         } else {
             self.return_number.push(rec[14] & 7);
             self.number_of_returns.push((rec[14] >> 3) & 7);
@@ -504,9 +708,8 @@ impl Columns {
             self.scan_angle.push(f32::from(rec[16] as i8));
             self.user_data.push(rec[17]);
             self.point_source_id.push(u16_at(rec, 18));
-            let (a, b) = (rec[14], rec[15]);
-            [(b >> 5) & 1, (b >> 6) & 1, b >> 7, 0, (a >> 6) & 1, a >> 7, 0]
-        };
+        }
+        let flags = record_flags(rec, at);
         if let (Some(g), Some(o)) = (&mut self.gps_time, at.gps) {
             g.push(f64::from_le_bytes(rec[o..o + 8].try_into().unwrap_or([0; 8])));
         }
@@ -528,16 +731,22 @@ impl Columns {
             if d.scale.is_none() && d.offset.is_none() && kind.scalar() != Scalar::F64 {
                 col.extend_from_slice(raw);
             } else {
-                let v = kind.decode(raw) * d.scale.unwrap_or(1.0) + d.offset.unwrap_or(0.0);
-                col.extend_from_slice(&v.to_le_bytes());
+                col.extend_from_slice(&d.value(bytes).to_le_bytes());
             }
         }
+    }
+
+    /// The schema of these columns alone: the flags some point sets (normals are kept when
+    /// [`Columns::into_cloud`] finds them all finite).
+    fn schema(&self) -> Schema {
+        Schema { flags: std::array::from_fn(|k| self.flags[k].iter().any(|&v| v != 0)), normals: true }
     }
 
     fn into_cloud(
         self,
         mut cloud: PointCloud,
         extra: &[ExtraDim],
+        schema: &Schema,
     ) -> Result<PointCloud, crate::geometry::cloud::CloudError> {
         let u16s = |v: Vec<u16>| v.into_iter().flat_map(u16::to_le_bytes).collect::<Vec<u8>>();
         fn add(
@@ -569,8 +778,8 @@ impl Columns {
         if let Some(n) = self.nir {
             add(&mut cloud, "nir", Scalar::U16, u16s(n))?;
         }
-        for (name, col) in FLAG_NAMES.iter().zip(self.flags) {
-            if col.iter().any(|&v| v != 0) {
+        for ((name, col), set) in FLAG_NAMES.iter().zip(self.flags).zip(schema.flags) {
+            if set {
                 add(&mut cloud, name, Scalar::U8, col)?;
             }
         }
@@ -588,7 +797,7 @@ impl Columns {
             }
             add(&mut cloud, &d.name, scalar, col)?;
         }
-        if let [Some(x), Some(y), Some(z)] = &normals {
+        if let ([Some(x), Some(y), Some(z)], true) = (&normals, schema.normals) {
             let f = |b: &[u8], i: usize| f32::from_le_bytes(b[4 * i..4 * i + 4].try_into().unwrap_or([0; 4]));
             let n: Vec<[f32; 3]> = (0..cloud.len()).map(|i| [f(x, i), f(y, i), f(z, i)]).collect();
             if n.iter().all(|v| v.iter().all(|c| c.is_finite())) {
@@ -596,6 +805,17 @@ impl Columns {
             }
         }
         Ok(cloud)
+    }
+}
+
+/// The flags of one raw record, in [`FLAG_NAMES`] order.
+fn record_flags(rec: &[u8], at: &RecordLayout) -> [u8; 7] {
+    if at.extended {
+        let b = rec[15];
+        [b & 1, (b >> 1) & 1, (b >> 2) & 1, (b >> 3) & 1, (b >> 6) & 1, b >> 7, (b >> 4) & 3]
+    } else {
+        let (a, b) = (rec[14], rec[15]);
+        [(b >> 5) & 1, (b >> 6) & 1, b >> 7, 0, (a >> 6) & 1, a >> 7, 0]
     }
 }
 
@@ -611,16 +831,8 @@ fn is_standard(name: &str) -> bool {
 
 /// The grid a writer uses: explicit options, else the cloud's own, else one from the extent.
 fn write_grid(cloud: &PointCloud, options: &LasWriteOptions) -> Quantization {
-    let own = cloud.quantization();
     let (lo, hi) = world_bounds(cloud);
-    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max);
-    let auto_scale = 10f64.powf((extent.max(1e-30) * 1e-7).log10().floor());
-    let scale = options.scale.or(own.map(|g| g.scale)).unwrap_or([auto_scale; 3]);
-    let offset = options.offset.or(own.map(|g| g.offset)).unwrap_or_else(|| {
-        let step = 10f64.powf(extent.max(1e-30).log10().floor());
-        std::array::from_fn(|a| (0.5 * (lo[a] + hi[a]) / step).round() * step)
-    });
-    Quantization { scale, offset }
+    las_grid(options, cloud.quantization(), lo, hi)
 }
 
 fn world_bounds(cloud: &PointCloud) -> ([f64; 3], [f64; 3]) {
@@ -639,116 +851,208 @@ fn world_bounds(cloud: &PointCloud) -> ([f64; 3], [f64; 3]) {
 /// An attribute value out of its LAS field's range, a coordinate off the grid's i32 range, an
 /// attribute name over 32 bytes, or an OS error; each names the attribute or point.
 pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> Result<(), IoError> {
-    let bad =
-        |at: String, reason: String| IoError::Format { path: path.to_path_buf(), reason: format!("{at}: {reason}") };
-    let minor = options.minor_version.unwrap_or(4);
-    if !(2..=4).contains(&minor) {
-        return Err(bad("minor_version".into(), format!("{minor} is not 2, 3 or 4")));
-    }
-    let extended = minor == 4;
-    let plan = plan_las(cloud, extended).map_err(|(at, reason)| bad(at, reason))?;
-    let grid = write_grid(cloud, options);
-    if !grid.scale.iter().all(|s| s.is_finite() && *s > 0.0) || !grid.offset.iter().all(|o| o.is_finite()) {
-        return Err(bad(
-            "scale/offset".into(),
-            format!("scale {:?} must be positive, offset {:?} finite", grid.scale, grid.offset),
-        ));
-    }
-    let LasPlan { format_id, slots, descriptors, extra_len } = plan;
-    let mut format = LasFormat::new(format_id).map_err(|e| bad("point format".into(), e.to_string()))?;
-    format.extra_bytes = u16::try_from(extra_len)
-        .map_err(|_| bad("extra bytes".into(), format!("{extra_len} bytes per point is over 65535")))?;
-    format.is_compressed = options.compress;
-    let mut builder = Builder::from((1, minor));
-    builder.point_format = format;
-    builder.transforms = Vector {
-        x: Transform { scale: grid.scale[0], offset: grid.offset[0] },
-        y: Transform { scale: grid.scale[1], offset: grid.offset[1] },
-        z: Transform { scale: grid.scale[2], offset: grid.offset[2] },
-    };
-    builder.generating_software = format!("sfcnet {}", env!("CARGO_PKG_VERSION"));
-    builder.system_identifier = "sfcnet".into();
-    if !descriptors.is_empty() {
-        builder.vlrs.push(Vlr {
-            user_id: "LASF_Spec".into(),
-            record_id: 4,
-            description: "Extra Bytes".into(),
-            data: descriptors,
-        });
-    }
-    builder.version = Version::new(1, minor);
-    let header = builder.into_header().map_err(|e| bad("header".into(), e.to_string()))?;
-    let file = File::create(path).map_err(|e| os(path, e))?;
-    let mut writer = Writer::new(BufWriter::new(file), header).map_err(|e| bad("header".into(), e.to_string()))?;
+    let mut w = LasChunkWriter::create(path, cloud, write_grid(cloud, options), options)?;
+    w.write(cloud)?;
+    w.close()
+}
 
-    let sharp = cloud.attribute("sharp");
-    let max_class = if extended { 255.0 } else { 31.0 };
-    if let Some(c) = options.classify_sharp
-        && f64::from(c) > max_class
-    {
-        return Err(bad("classify_sharp".into(), format!("code {c} is over {max_class} for LAS 1.{minor}")));
-    }
-    let layout = layout_of(&format);
-    let record_len = layout.base + extra_len;
-    let origin = cloud.origin();
-    let transforms = *writer.header().transforms();
-    let mut bytes = Vec::with_capacity(record_len * (BATCH as usize).min(cloud.len()));
-    for i in 0..cloud.len() {
-        let at = |what: &str| format!("point {i}, {what}");
-        let p = cloud.positions()[i];
-        let start = bytes.len();
-        bytes.resize(start + record_len, 0);
-        let rec = &mut bytes[start..];
-        for a in 0..3 {
-            let world = origin[a] + f64::from(p[a]);
-            let n = ((world - grid.offset[a]) / grid.scale[a]).round();
-            if !(f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&n) {
-                return Err(bad(
-                    at("xyz"),
-                    format!(
-                        "{world} is off the i32 grid of scale {} and offset {}; pass a larger scale",
-                        grid.scale[a], grid.offset[a]
-                    ),
-                ));
-            }
-            rec[4 * a..4 * a + 4].copy_from_slice(&(n as i32).to_le_bytes());
+/// A LAS or LAZ file written chunk by chunk ([`write_las`] writes a whole cloud): the header
+/// from the first chunk's attributes and the grid given, then any number of chunks with the same
+/// attributes, then [`LasChunkWriter::close`], which writes the bounds and counts.
+pub struct LasChunkWriter {
+    path: std::path::PathBuf,
+    writer: Writer<BufWriter<File>>,
+    format: LasFormat,
+    layout: RecordLayout,
+    record_len: usize,
+    grid: Quantization,
+    extended: bool,
+    classify_sharp: Option<u8>,
+    /// The extra dimensions' descriptors, which every chunk's attributes must give again.
+    descriptors: Vec<u8>,
+    format_id: u8,
+    written: u64,
+}
+
+impl LasChunkWriter {
+    /// Creates `path` for clouds with the attributes of `schema` (its points are not written),
+    /// on `grid`.
+    ///
+    /// # Errors
+    /// As [`write_las`].
+    pub fn create(
+        path: &Path,
+        schema: &PointCloud,
+        grid: Quantization,
+        options: &LasWriteOptions,
+    ) -> Result<LasChunkWriter, IoError> {
+        let bad = |at: String, reason: String| IoError::Format {
+            path: path.to_path_buf(),
+            reason: format!("{at}: {reason}"),
+        };
+        let minor = options.minor_version.unwrap_or(4);
+        if !(2..=4).contains(&minor) {
+            return Err(bad("minor_version".into(), format!("{minor} is not 2, 3 or 4")));
         }
-        let mut fields = Fields::default();
-        for s in &slots {
-            if let Slot::Standard(name, a) = s {
-                fields.set(name, a, i, max_class).map_err(|r| bad(at(&format!("`{name}`")), r))?;
-            }
+        let extended = minor == 4;
+        let plan = plan_las(schema, extended).map_err(|(at, reason)| bad(at, reason))?;
+        if !grid.scale.iter().all(|s| s.is_finite() && *s > 0.0) || !grid.offset.iter().all(|o| o.is_finite()) {
+            return Err(bad(
+                "scale/offset".into(),
+                format!("scale {:?} must be positive, offset {:?} finite", grid.scale, grid.offset),
+            ));
         }
-        if let (Some(code), Some(s)) = (options.classify_sharp, sharp)
-            && s.get(i) != 0.0
+        let LasPlan { format_id, descriptors, extra_len, .. } = plan;
+        let mut format = LasFormat::new(format_id).map_err(|e| bad("point format".into(), e.to_string()))?;
+        format.extra_bytes = u16::try_from(extra_len)
+            .map_err(|_| bad("extra bytes".into(), format!("{extra_len} bytes per point is over 65535")))?;
+        format.is_compressed = options.compress;
+        let max_class = if extended { 255.0 } else { 31.0 };
+        if let Some(c) = options.classify_sharp
+            && f64::from(c) > max_class
         {
-            fields.classification = code;
+            return Err(bad("classify_sharp".into(), format!("code {c} is over {max_class} for LAS 1.{minor}")));
         }
-        fields.encode(rec, &layout);
-        let mut o = layout.extra;
-        if let Some(n) = cloud.normals() {
-            for c in n[i] {
-                rec[o..o + 4].copy_from_slice(&c.to_le_bytes());
-                o += 4;
-            }
+        let mut builder = Builder::from((1, minor));
+        builder.point_format = format;
+        builder.transforms = Vector {
+            x: Transform { scale: grid.scale[0], offset: grid.offset[0] },
+            y: Transform { scale: grid.scale[1], offset: grid.offset[1] },
+            z: Transform { scale: grid.scale[2], offset: grid.offset[2] },
+        };
+        builder.generating_software = format!("sfcnet {}", env!("CARGO_PKG_VERSION"));
+        builder.system_identifier = "sfcnet".into();
+        if !descriptors.is_empty() {
+            builder.vlrs.push(Vlr {
+                user_id: "LASF_Spec".into(),
+                record_id: 4,
+                description: "Extra Bytes".into(),
+                data: descriptors.clone(),
+            });
         }
-        for s in &slots {
-            if let Slot::Extra(a, _) = s {
-                let b = a.bytes(i);
-                rec[o..o + b.len()].copy_from_slice(b);
-                o += b.len();
-            }
-        }
-        if bytes.len() >= record_len * BATCH as usize || i + 1 == cloud.len() {
-            let slab = PointDataBuilder::new()
-                .with_format(format)
-                .with_transforms(transforms)
-                .build_from_bytes(std::mem::take(&mut bytes))
-                .map_err(|e| bad(at("record"), e.to_string()))?;
-            writer.write_points(&slab).map_err(|e| bad(at("record"), e.to_string()))?;
-        }
+        builder.version = Version::new(1, minor);
+        let header = builder.into_header().map_err(|e| bad("header".into(), e.to_string()))?;
+        let file = File::create(path).map_err(|e| os(path, e))?;
+        let writer = Writer::new(BufWriter::new(file), header).map_err(|e| bad("header".into(), e.to_string()))?;
+        let layout = layout_of(&format);
+        let record_len = layout.base + extra_len;
+        Ok(LasChunkWriter {
+            path: path.to_path_buf(),
+            writer,
+            format,
+            layout,
+            record_len,
+            grid,
+            extended,
+            classify_sharp: options.classify_sharp,
+            descriptors,
+            format_id,
+            written: 0,
+        })
     }
-    writer.close().map_err(|e| bad("closing".into(), e.to_string()))
+
+    /// Appends the points of `cloud`, whose attributes must be those the writer was created
+    /// for.
+    ///
+    /// # Errors
+    /// Other attributes than the first chunk's, or as [`write_las`] (a point is named by its
+    /// index in the file).
+    pub fn write(&mut self, cloud: &PointCloud) -> Result<(), IoError> {
+        let path = self.path.clone();
+        let bad =
+            |at: String, reason: String| IoError::Format { path: path.clone(), reason: format!("{at}: {reason}") };
+        let plan = plan_las(cloud, self.extended).map_err(|(at, reason)| bad(at, reason))?;
+        if plan.format_id != self.format_id || plan.descriptors != self.descriptors {
+            return Err(bad(
+                format!("point {}", self.written),
+                "this chunk's attributes differ from the first chunk's".into(),
+            ));
+        }
+        let (grid, layout, record_len) = (self.grid, &self.layout, self.record_len);
+        let sharp = cloud.attribute("sharp");
+        let max_class = if self.extended { 255.0 } else { 31.0 };
+        let origin = cloud.origin();
+        let transforms = *self.writer.header().transforms();
+        let mut bytes = Vec::with_capacity(record_len * (BATCH as usize).min(cloud.len()));
+        for i in 0..cloud.len() {
+            let at = |what: &str| format!("point {}, {what}", self.written + i as u64);
+            let p = cloud.positions()[i];
+            let start = bytes.len();
+            bytes.resize(start + record_len, 0);
+            let rec = &mut bytes[start..];
+            for a in 0..3 {
+                let world = origin[a] + f64::from(p[a]);
+                let n = ((world - grid.offset[a]) / grid.scale[a]).round();
+                if !(f64::from(i32::MIN)..=f64::from(i32::MAX)).contains(&n) {
+                    return Err(bad(
+                        at("xyz"),
+                        format!(
+                            "{world} is off the i32 grid of scale {} and offset {}; pass a larger scale",
+                            grid.scale[a], grid.offset[a]
+                        ),
+                    ));
+                }
+                rec[4 * a..4 * a + 4].copy_from_slice(&(n as i32).to_le_bytes());
+            }
+            let mut fields = Fields::default();
+            for s in &plan.slots {
+                if let Slot::Standard(name, a) = s {
+                    fields.set(name, a, i, max_class).map_err(|r| bad(at(&format!("`{name}`")), r))?;
+                }
+            }
+            if let (Some(code), Some(s)) = (self.classify_sharp, sharp)
+                && s.get(i) != 0.0
+            {
+                fields.classification = code;
+            }
+            fields.encode(rec, layout);
+            let mut o = layout.extra;
+            if let Some(n) = cloud.normals() {
+                for c in n[i] {
+                    rec[o..o + 4].copy_from_slice(&c.to_le_bytes());
+                    o += 4;
+                }
+            }
+            for s in &plan.slots {
+                if let Slot::Extra(a, _) = s {
+                    let b = a.bytes(i);
+                    rec[o..o + b.len()].copy_from_slice(b);
+                    o += b.len();
+                }
+            }
+            if bytes.len() >= record_len * BATCH as usize || i + 1 == cloud.len() {
+                let slab = PointDataBuilder::new()
+                    .with_format(self.format)
+                    .with_transforms(transforms)
+                    .build_from_bytes(std::mem::take(&mut bytes))
+                    .map_err(|e| bad(at("record"), e.to_string()))?;
+                self.writer.write_points(&slab).map_err(|e| bad(at("record"), e.to_string()))?;
+            }
+        }
+        self.written += cloud.len() as u64;
+        Ok(())
+    }
+
+    /// Finishes the file (bounds and point counts in the header, LAZ chunk table).
+    ///
+    /// # Errors
+    /// An OS error.
+    pub fn close(mut self) -> Result<(), IoError> {
+        self.writer.close().map_err(|e| IoError::Format { path: self.path.clone(), reason: format!("closing: {e}") })
+    }
+}
+
+/// The grid a writer uses for a cloud whose own grid is `own` and whose world bounds are `lo`,
+/// `hi`: explicit options, else `own`, else one from the extent.
+pub fn las_grid(options: &LasWriteOptions, own: Option<Quantization>, lo: [f64; 3], hi: [f64; 3]) -> Quantization {
+    let extent = (0..3).map(|a| hi[a] - lo[a]).fold(0.0f64, f64::max);
+    let auto_scale = 10f64.powf((extent.max(1e-30) * 1e-7).log10().floor());
+    let scale = options.scale.or(own.map(|g| g.scale)).unwrap_or([auto_scale; 3]);
+    let offset = options.offset.or(own.map(|g| g.offset)).unwrap_or_else(|| {
+        let step = 10f64.powf(extent.max(1e-30).log10().floor());
+        std::array::from_fn(|a| (0.5 * (lo[a] + hi[a]) / step).round() * step)
+    });
+    Quantization { scale, offset }
 }
 
 /// What a cloud becomes in LAS: the point format, each attribute's slot (a standard field or an

@@ -24,7 +24,10 @@ use crate::geometry::cloud::{CloudError, PointCloud};
 use crate::geometry::mesh::TriMesh;
 
 pub use self::e57::{E57Report, E57ScanReport, read_e57};
-pub use self::las::{LasWriteOptions, STANDARD_FIELDS as LAS_FIELDS, read_las, write_las};
+pub use self::las::{
+    LasChunkWriter, LasChunks, LasWriteOptions, STANDARD_FIELDS as LAS_FIELDS, las_grid, las_point_count, read_las,
+    write_las,
+};
 pub use obj::{parse_obj, read_obj};
 pub use pcd::{PcdEncoding, parse_pcd, write_pcd};
 pub use ply::{PlyEncoding, parse_ply, write_ply};

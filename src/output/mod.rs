@@ -9,6 +9,7 @@
 //! with one of these names are replaced.
 
 pub mod render;
+pub mod stream;
 
 use crate::detect::Features;
 use crate::geometry::cloud::{Attribute, CloudError, PointCloud};
@@ -26,7 +27,14 @@ pub const DETECTION_ATTRIBUTES: [&str; 8] = ["sharp", "sharpness", "dx", "dy", "
 /// # Errors
 /// When `features` does not have one entry per point of `input`.
 pub fn annotate(input: &PointCloud, features: &Features) -> Result<PointCloud, CloudError> {
-    let d = &features.detection;
+    annotate_detection(input, &features.detection)
+}
+
+/// [`annotate`] from the detection alone (labels, scores, displacements in input units).
+///
+/// # Errors
+/// When `d` does not have one entry per point of `input`.
+pub fn annotate_detection(input: &PointCloud, d: &crate::detect::Detection) -> Result<PointCloud, CloudError> {
     let mut out = input.clone();
     let coloured = ["red", "green", "blue"].iter().all(|n| input.attribute(n).is_some());
     for name in DETECTION_ATTRIBUTES {

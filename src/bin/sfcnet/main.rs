@@ -111,6 +111,12 @@ impl DetectionArgs {
     pub(crate) fn detector(&self) -> Result<Box<dyn Detector>, String> {
         self.method.detector(self.k, self.threshold.filter(|t| *t >= 0.0), &self.model)
     }
+
+    /// The learned detector these options name (for a streamed detection).
+    fn learned(&self) -> Result<sfcnet::detect::learned::LearnedDetector, String> {
+        let cfg = self.model.config(sfcnet::detect::Method::Learned, self.k, self.threshold.filter(|t| *t >= 0.0));
+        cfg.build_learned().map_err(|e| e.to_string())
+    }
 }
 
 /// The detection behind `extract`, `consolidate` and `render`: read from a cloud that already
@@ -174,6 +180,17 @@ impl Method {
             }
         }
     }
+}
+
+/// Whether `sfcnet detect` streams a LAS/LAZ file.
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum StreamArg {
+    /// Above [`sfcnet::output::stream::STREAM_AUTO_POINTS`] points, where it can.
+    Auto,
+    /// Always (an error where it cannot).
+    On,
+    /// Never.
+    Off,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -250,6 +267,14 @@ enum Command {
         /// E57 input: read only this scan (0-based; default: every scan, each with its pose).
         #[arg(long, value_name = "N")]
         scan: Option<usize>,
+        /// LAS/LAZ in and out with the learned method: read the file in chunks, in memory
+        /// bounded whatever its size, with the same output (auto: above 10 million points,
+        /// without --consolidated).
+        #[arg(long, value_enum, default_value = "auto")]
+        stream: StreamArg,
+        /// Points per chunk of a streamed detection.
+        #[arg(long, value_name = "N", default_value_t = sfcnet::output::stream::DEFAULT_CHUNK_POINTS)]
+        chunk_points: usize,
     },
     /// Print a cloud's size, bounds, attributes and format.
     Info {
@@ -343,7 +368,46 @@ fn run(cli: Cli) -> Result<(), String> {
             ascii,
             classify_sharp,
             scan,
+            stream,
+            chunk_points,
         } => {
+            let streamable = input_format.map(Format::from).or_else(|| Format::from_path(&input)) == Some(Format::Las)
+                && output_format.map(Format::from).or_else(|| Format::from_path(&output)) == Some(Format::Las)
+                && consolidated.is_none()
+                && matches!(detection.method, Method::Learned);
+            let streamed = match stream {
+                StreamArg::Off => false,
+                StreamArg::On if !streamable => {
+                    return Err(
+                        "--stream on needs LAS/LAZ input and output, --method learned and no --consolidated".into()
+                    );
+                }
+                StreamArg::On => true,
+                StreamArg::Auto => {
+                    streamable
+                        && sfcnet::io::las_point_count(&input).map_err(|e| e.to_string())?
+                            > sfcnet::output::stream::STREAM_AUTO_POINTS
+                }
+            };
+            if streamed {
+                let laz = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
+                let las = sfcnet::io::LasWriteOptions { classify_sharp, compress: laz, ..Default::default() };
+                let det = detection.learned()?;
+                let r =
+                    sfcnet::output::stream::detect_las_streamed(&input, &output, &det, &las, chunk_points, cli.quiet)
+                        .map_err(|e| e.to_string())?;
+                if !cli.quiet {
+                    println!(
+                        "{}: {} of {} points sharp ({:.1}%), written to {} (streamed)",
+                        input.display(),
+                        r.sharp,
+                        r.points,
+                        100.0 * r.sharp as f64 / r.points as f64,
+                        output.display()
+                    );
+                }
+                return Ok(());
+            }
             let cloud = read_input(&input, input_format.map(Into::into), scan)?.0;
             let detector = detection.detector()?;
             let spin = sfcnet::progress::spinner("detecting", cli.quiet);

@@ -54,19 +54,12 @@ pub fn voxel_subsample_thinned(
     pass: u32,
     keep: f64,
 ) -> Result<Vec<usize>, LearnedError> {
-    if keep.is_nan() || keep <= 0.0 {
-        return Err(LearnedError::Config(format!("thinning fraction {keep} must be positive")));
-    }
-    if !(voxel.is_finite() && voxel > 0.0) {
-        return Err(LearnedError::Config(format!("voxel side {voxel} must be positive")));
-    }
-    let offset = grid_offset(pass);
-    let salt = if pass == 0 { 0 } else { mix64(pass as u64) };
+    let limit = keep_limit(keep)?;
+    let pick = VoxelPick::new(voxel, pass)?;
     let mut best: HashMap<[i32; 3], (u64, usize)> = HashMap::with_capacity(points.len() / 2 + 1);
     for (i, p) in points.iter().enumerate() {
-        let key = [0, 1, 2].map(|a| (p[a] / voxel + offset[a]).floor() as i32);
-        let h = if pass == 0 { point_hash(p) } else { mix64(point_hash(p) ^ salt) };
-        best.entry(key)
+        let h = pick.hash(p);
+        best.entry(pick.key(p))
             .and_modify(|e| {
                 if (h, i) < *e {
                     *e = (h, i)
@@ -74,11 +67,56 @@ pub fn voxel_subsample_thinned(
             })
             .or_insert((h, i));
     }
-    // `keep · 2⁶⁴` saturates to u64::MAX for keep ≥ 1.
-    let limit = (keep * u64::MAX as f64) as u64;
     let mut out: Vec<usize> = best.into_values().filter(|&(h, _)| h <= limit).map(|(_, i)| i).collect();
     out.sort_unstable();
     Ok(out)
+}
+
+/// The largest representative hash that thinning to the fraction `keep` keeps (`keep · 2⁶⁴`,
+/// saturating to `u64::MAX` for `keep ≥ 1`).
+///
+/// # Errors
+/// `keep` not positive.
+pub(crate) fn keep_limit(keep: f64) -> Result<u64, LearnedError> {
+    if keep.is_nan() || keep <= 0.0 {
+        return Err(LearnedError::Config(format!("thinning fraction {keep} must be positive")));
+    }
+    Ok((keep * u64::MAX as f64) as u64)
+}
+
+/// How a pass picks its voxel representatives: the voxel a point falls in (the pass's shifted
+/// grid) and the hash that ranks the points of a voxel (salted per pass). The representative
+/// of a voxel is its point of smallest `(hash, index)`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct VoxelPick {
+    voxel: f32,
+    offset: [f32; 3],
+    pass: u32,
+    salt: u64,
+}
+
+impl VoxelPick {
+    /// The pick of pass `pass` on voxels of side `voxel`.
+    ///
+    /// # Errors
+    /// A voxel side that is not finite and positive.
+    pub(crate) fn new(voxel: f32, pass: u32) -> Result<VoxelPick, LearnedError> {
+        if !(voxel.is_finite() && voxel > 0.0) {
+            return Err(LearnedError::Config(format!("voxel side {voxel} must be positive")));
+        }
+        let salt = if pass == 0 { 0 } else { mix64(pass as u64) };
+        Ok(VoxelPick { voxel, offset: grid_offset(pass), pass, salt })
+    }
+
+    /// The voxel of `p`.
+    pub(crate) fn key(&self, p: &[f32; 3]) -> [i32; 3] {
+        [0, 1, 2].map(|a| (p[a] / self.voxel + self.offset[a]).floor() as i32)
+    }
+
+    /// The rank of `p` within its voxel.
+    pub(crate) fn hash(&self, p: &[f32; 3]) -> u64 {
+        if self.pass == 0 { point_hash(p) } else { mix64(point_hash(p) ^ self.salt) }
+    }
 }
 
 /// Increments of the R3 low-discrepancy sequence: 1/φ₃, 1/φ₃², 1/φ₃³ (φ₃ the plastic number).

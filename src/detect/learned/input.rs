@@ -79,9 +79,28 @@ pub fn subsample_input_thinned(
     if let Some(i) = points.iter().position(|p| !p.iter().all(|c| c.is_finite())) {
         return Err(LearnedError::NonFinite(i));
     }
-    let inv = 1.0 / cfg.voxel;
     let ascending = voxel_subsample_thinned(points, cfg.voxel, pass, keep)?;
-    let scaled: Vec<[f32; 3]> = ascending.iter().map(|&i| points[i].map(|c| c * inv)).collect();
+    let chosen: Vec<[f32; 3]> = ascending.iter().map(|&i| points[i]).collect();
+    subsample_input_of(&ascending, &chosen, cfg)
+}
+
+/// The subsample input of the points `chosen` (normalised frame, as the pass sees them), whose
+/// indices in the cloud are `ascending` (in ascending order): the second half of
+/// [`subsample_input_thinned`], for a caller that picked the subsample itself (a streamed
+/// cloud's, [`super::stream`]).
+///
+/// # Errors
+/// An empty subsample, or as [`subsample_input`].
+pub(crate) fn subsample_input_of(
+    ascending: &[usize],
+    chosen: &[[f32; 3]],
+    cfg: &ModelConfig,
+) -> Result<(SubsampleInput, SubsampleIndex), LearnedError> {
+    if chosen.is_empty() {
+        return Err(LearnedError::Empty);
+    }
+    let inv = 1.0 / cfg.voxel;
+    let scaled: Vec<[f32; 3]> = chosen.iter().map(|p| p.map(|c| c * inv)).collect();
     let order = morton_order(&scaled);
     let picked: Vec<usize> = order.iter().map(|&o| ascending[o as usize]).collect();
     let sub: Vec<[f32; 3]> = order.iter().map(|&o| scaled[o as usize]).collect();
@@ -388,83 +407,171 @@ pub fn infer_pass(
     keep: f64,
     device: &Device,
 ) -> Result<RawOutput, LearnedError> {
-    let rot = pass_rotation(pass);
-    let rotated: Vec<[f32; 3]>;
-    let points = if pass == 0 {
-        points
-    } else {
-        rotated = points.iter().map(|p| rotate(&rot, p)).collect();
-        &rotated
-    };
-    let (input, index) = subsample_input_thinned(points, cfg, pass, keep)?;
-    let m = input.sub.len();
-    // The host pass where it covers the network (`super::host`), burn's otherwise.
-    let host = HostNet::new(net);
-    let width = host.as_ref().map_or_else(|| net.query_width(), HostNet::query_width);
-    let parts = tiles(&input.sub, tile_points);
-    let values = |part: &SubsampleInput| -> Result<Vec<f32>, LearnedError> {
-        if let Some(h) = &host {
-            return Ok(h.query_values(&h.descriptors(part), &part.sub));
-        }
-        let empty = Graph { k: 1, idx: Vec::new() };
-        let t = part.tensors(&[], &empty, device);
-        let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
-        to_vec(net.query_values(desc, t.sub))
-    };
-    let bvals = if parts.len() == 1 {
-        values(&input)?
-    } else {
-        let mut bvals = vec![0f32; m * width];
-        for tile in &parts {
-            let mut need = vec![false; m];
-            for &i in tile {
-                need[i] = true;
-            }
-            let keep: Vec<usize> =
-                input.halo(&need, cfg.backbone).iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i).collect();
-            let pos: HashMap<usize, usize> = keep.iter().enumerate().map(|(n, &o)| (o, n)).collect();
-            let b = values(&input.restrict(&keep))?;
-            for &orig in tile {
-                let local = pos[&orig];
-                bvals[orig * width..(orig + 1) * width].copy_from_slice(&b[local * width..(local + 1) * width]);
-            }
-        }
-        bvals
-    };
-    let b = host.is_none().then(|| Tensor::<2>::from_data(TensorData::new(bvals.clone(), [m, width]), device));
-    let inv = 1.0 / cfg.voxel;
-    let mut logits = vec![0f32; points.len()];
-    let mut displacement = vec![[0f32; 3]; points.len()];
-    // Query planes make the query layer's tensors per edge (`k_query` rows per point).
-    let chunk_len = if cfg.widths.query_planes > 0 { QUERY_CHUNK / 4 } else { QUERY_CHUNK };
-    // Points are answered in Morton order, so that a chunk's neighbour rows are gathered from
-    // nearby memory; each result goes back to its point's place.
-    for chunk in morton_order(points).chunks(chunk_len) {
-        let q: Vec<[f32; 3]> = chunk.iter().map(|&i| points[i as usize].map(|c| c * inv)).collect();
-        let qg = index.graph(&q, cfg.k_query)?;
-        let (l, d) = match (&host, &b) {
-            (Some(h), _) => h.answer(&bvals, &q, &qg),
-            (None, Some(b)) => {
-                let (l, d) =
-                    net.answer(b.clone(), positions_tensor(&q, device), index_tensor(&qg.idx, device), cfg.k_query);
-                (l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?, to_vec(d)?)
-            }
-            (None, None) => return Err(LearnedError::Backend("burn's query pass has no subsample tensor".into())),
+    // The pass's turned copy of the cloud lives only while its subsample is picked.
+    let model = {
+        let rotated: Vec<[f32; 3]>;
+        let view = if pass == 0 {
+            points
+        } else {
+            let rot = pass_rotation(pass);
+            rotated = points.iter().map(|p| rotate(&rot, p)).collect();
+            &rotated
         };
-        for (&i, l) in chunk.iter().zip(l) {
-            logits[i as usize] = l;
-        }
-        if cfg.displacement {
-            for (&i, v) in chunk.iter().zip(d.chunks_exact(3)) {
-                displacement[i as usize] = [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel];
+        let (input, index) = subsample_input_thinned(view, cfg, pass, keep)?;
+        PassModel::new(net, cfg, &input, index, tile_points, pass, device)?
+    };
+    let (logits, displacement) = model.answer(points)?;
+    Ok(RawOutput { logits, displacement, subsample: model.subsample, tiles: model.tiles })
+}
+
+/// One test-time pass, ready to answer points: its turned view, the subsample's index and every
+/// subsample point's query-layer values. Built once per pass from the pass's subsample; any
+/// number of points can then be answered, in any grouping, with the same answer per point
+/// (each point's answer depends only on its own neighbours in the subsample).
+pub(crate) struct PassModel<'a> {
+    net: &'a SfcNet,
+    cfg: &'a ModelConfig,
+    device: &'a Device,
+    pass: u32,
+    rot: Matrix3<f32>,
+    index: SubsampleIndex,
+    host: Option<HostNet>,
+    /// Query-layer values of the subsample points, `width` per point.
+    bvals: Vec<f32>,
+    /// The same as a tensor, for burn's query pass.
+    b: Option<Tensor<2>>,
+    /// Subsample size.
+    pub(crate) subsample: usize,
+    /// Tiles the descriptors were computed in.
+    pub(crate) tiles: usize,
+}
+
+impl<'a> PassModel<'a> {
+    /// Descriptors of `input` (pass `pass`'s subsample, indexed by `index`), tile by tile.
+    ///
+    /// # Errors
+    /// A backend failure.
+    pub(crate) fn new(
+        net: &'a SfcNet,
+        cfg: &'a ModelConfig,
+        input: &SubsampleInput,
+        index: SubsampleIndex,
+        tile_points: usize,
+        pass: u32,
+        device: &'a Device,
+    ) -> Result<PassModel<'a>, LearnedError> {
+        let m = input.sub.len();
+        // The host pass where it covers the network (`super::host`), burn's otherwise.
+        let host = HostNet::new(net);
+        let width = host.as_ref().map_or_else(|| net.query_width(), HostNet::query_width);
+        let parts = tiles(&input.sub, tile_points);
+        let values = |part: &SubsampleInput| -> Result<Vec<f32>, LearnedError> {
+            if let Some(h) = &host {
+                return Ok(h.query_values(&h.descriptors(part), &part.sub));
+            }
+            let empty = Graph { k: 1, idx: Vec::new() };
+            let t = part.tensors(&[], &empty, device);
+            let desc = net.descriptors(&t, cfg.k, cfg.k_ctx, cfg.k_patch);
+            to_vec(net.query_values(desc, t.sub))
+        };
+        let bvals = if parts.len() == 1 {
+            values(input)?
+        } else {
+            let mut bvals = vec![0f32; m * width];
+            for tile in &parts {
+                let mut need = vec![false; m];
+                for &i in tile {
+                    need[i] = true;
+                }
+                let keep: Vec<usize> =
+                    input.halo(&need, cfg.backbone).iter().enumerate().filter(|(_, s)| **s).map(|(i, _)| i).collect();
+                let pos: HashMap<usize, usize> = keep.iter().enumerate().map(|(n, &o)| (o, n)).collect();
+                let b = values(&input.restrict(&keep))?;
+                for &orig in tile {
+                    let local = pos[&orig];
+                    bvals[orig * width..(orig + 1) * width].copy_from_slice(&b[local * width..(local + 1) * width]);
+                }
+            }
+            bvals
+        };
+        let b = host.is_none().then(|| Tensor::<2>::from_data(TensorData::new(bvals.clone(), [m, width]), device));
+        Ok(PassModel {
+            net,
+            cfg,
+            device,
+            pass,
+            rot: pass_rotation(pass),
+            index,
+            host,
+            bvals,
+            b,
+            subsample: m,
+            tiles: parts.len(),
+        })
+    }
+
+    /// Logits and displacements (normalised frame, turned back from the pass's view) of
+    /// `points` (normalised frame).
+    ///
+    /// # Errors
+    /// A non-finite point, or a backend failure.
+    pub(crate) fn answer(&self, points: &[[f32; 3]]) -> Result<(Vec<f32>, Vec<[f32; 3]>), LearnedError> {
+        let cfg = self.cfg;
+        let rotated: Vec<[f32; 3]>;
+        let view = if self.pass == 0 {
+            points
+        } else {
+            rotated = points.iter().map(|p| rotate(&self.rot, p)).collect();
+            &rotated
+        };
+        let inv = 1.0 / cfg.voxel;
+        let mut logits = vec![0f32; points.len()];
+        let mut displacement = vec![[0f32; 3]; points.len()];
+        // Query planes make the query layer's tensors per edge (`k_query` rows per point).
+        let chunk_len = if cfg.widths.query_planes > 0 { QUERY_CHUNK / 4 } else { QUERY_CHUNK };
+        // Points are answered in Morton order, so that a chunk's neighbour rows are gathered
+        // from nearby memory; each result goes back to its point's place.
+        for chunk in morton_order(view).chunks(chunk_len) {
+            let mut q: Vec<[f32; 3]> = chunk.iter().map(|&i| view[i as usize].map(|c| c * inv)).collect();
+            // A short chunk is padded with copies of its last point (their answers are dropped
+            // by the zips below): gemm sums small products in another order than large ones,
+            // so a point would otherwise get another answer in a short chunk than in a long
+            // one, and a streamed cloud's answer would depend on how it was cut.
+            if let Some(&last) = q.last() {
+                q.resize(q.len().max(MIN_QUERY_ROWS), last);
+            }
+            let qg = self.index.graph(&q, cfg.k_query)?;
+            let (l, d) = match (&self.host, &self.b) {
+                (Some(h), _) => h.answer(&self.bvals, &q, &qg),
+                (None, Some(b)) => {
+                    let (l, d) = self.net.answer(
+                        b.clone(),
+                        positions_tensor(&q, self.device),
+                        index_tensor(&qg.idx, self.device),
+                        cfg.k_query,
+                    );
+                    (
+                        l.into_data().try_to_vec::<f32>().map_err(|e| LearnedError::Backend(format!("{e:?}")))?,
+                        to_vec(d)?,
+                    )
+                }
+                (None, None) => return Err(LearnedError::Backend("burn's query pass has no subsample tensor".into())),
+            };
+            for (&i, l) in chunk.iter().zip(l) {
+                logits[i as usize] = l;
+            }
+            if cfg.displacement {
+                for (&i, v) in chunk.iter().zip(d.chunks_exact(3)) {
+                    displacement[i as usize] = [v[0] * cfg.voxel, v[1] * cfg.voxel, v[2] * cfg.voxel];
+                }
             }
         }
+        if self.pass != 0 {
+            let back = self.rot.transpose();
+            displacement.iter_mut().for_each(|d| *d = rotate(&back, d));
+        }
+        Ok((logits, displacement))
     }
-    if pass != 0 {
-        let back = rot.transpose();
-        displacement.iter_mut().for_each(|d| *d = rotate(&back, d));
-    }
-    Ok(RawOutput { logits, displacement, subsample: m, tiles: parts.len() })
 }
 
 /// Rotation of test-time pass `pass` about the normalised frame's origin: the identity for pass
@@ -498,6 +605,12 @@ pub(crate) fn rotate(r: &Matrix3<f32>, p: &[f32; 3]) -> [f32; 3] {
 /// Largest cloud whose test-time passes run side by side ([`infer_thinned`]); above it they run
 /// one after another, so that peak memory is one pass's (a 1M-point pass peaks near 70 MiB).
 pub const PARALLEL_PASSES_MAX_POINTS: usize = 2_000_000;
+
+/// Fewest rows of a query chunk: `gemm` (gemm-common 0.19) takes a small-matrix kernel, with
+/// another order of summation, for products of at most 16 × 16 outputs, and a one-row product
+/// is a matrix-vector one; at 257 rows every layer of the query pass, the one-output logit
+/// layer included, takes the paths where each row's sums are the same whatever the other rows.
+const MIN_QUERY_ROWS: usize = 257;
 
 /// Original points answered per pass of the query layer (bounds memory to
 /// `QUERY_CHUNK · k_query · query width` floats).

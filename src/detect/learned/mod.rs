@@ -18,6 +18,7 @@ pub mod loss;
 pub mod network;
 pub mod plot;
 pub mod refine;
+pub mod stream;
 pub mod train;
 
 use std::path::Path;

@@ -127,7 +127,6 @@ pub fn refine_labels(
     keep: f64,
     settings: &Refinement,
 ) -> Result<Refined, LearnedError> {
-    settings.validate()?;
     if score.len() != points.len() || displacement.len() != points.len() {
         return Err(LearnedError::Config(format!(
             "refinement: {} points, {} scores, {} displacements",
@@ -136,80 +135,117 @@ pub fn refine_labels(
             displacement.len()
         )));
     }
-    if !(d_max.is_finite() && d_max > 0.0) {
-        return Err(LearnedError::Config(format!("refinement d_max {d_max} must be positive")));
-    }
     let targets: Vec<[f32; 3]> = points
         .iter()
         .zip(score)
         .zip(displacement)
-        .filter(|((p, s), _)| **s > threshold && point_kept(p, keep))
+        .filter(|((p, s), _)| is_target(p, **s, threshold, keep))
         .map(|((p, _), d)| [p[0] + d[0], p[1] + d[1], p[2] + d[2]])
         .collect();
-    let network = || {
-        let sharp: Vec<bool> = score.iter().map(|&s| s > threshold).collect();
-        let displacement = displacement.iter().zip(&sharp).map(|(d, &s)| if s { *d } else { [0.0; 3] }).collect();
-        Refined { sharp, displacement }
-    };
-    if targets.len() < settings.min_targets {
-        return Ok(network());
-    }
-    let index = NeighborIndex::new(&targets).map_err(|e| LearnedError::Config(format!("refinement targets: {e}")))?;
-    let radius = settings.radius * d_max;
-    let r2 = radius * radius;
-    let lines: Vec<Line> = targets
-        .par_iter()
-        .map(|t| {
-            let near = index.knn_one(t, LINE_TARGETS).into_iter().filter(|&(_, d2)| d2 <= r2);
-            Line::fit(t, near.map(|(k, _)| &targets[k as usize]))
-        })
-        .collect();
-    let gate = settings.gate * threshold;
-    let max_spread = settings.max_spread * d_max;
-    let agree = settings.agree * d_max;
-    let out: Vec<Option<[f32; 3]>> = points
-        .par_iter()
-        .zip(score)
-        .zip(displacement)
-        .map(|((q, &s), own)| {
-            if s <= gate {
-                return None;
-            }
-            let near: Vec<u32> =
-                index.knn_one(q, settings.votes).into_iter().filter(|&(_, d2)| d2 <= r2).map(|(k, _)| k).collect();
-            if near.len() < settings.min_targets.min(settings.votes) {
-                return None;
-            }
-            let qv = Vector3::from(*q);
-            let mut feet: Vec<(f32, Vector3<f32>, &Line)> = near
-                .iter()
-                .map(|&k| {
-                    let line = &lines[k as usize];
-                    let foot = line.foot(&qv);
-                    ((qv - foot).norm(), foot, line)
-                })
-                .collect();
-            feet.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let (d, foot, line) = feet[feet.len() / 2];
-            if line.spread > max_spread {
-                // The end points around here do not line up (a crease the network is unsure
-                // of): their line says nothing, the network's own answer stands.
-                return (s > threshold).then_some(*own);
-            }
-            if s <= threshold {
-                // An unsure point joins the band only if its own end point lies on the line
-                // too; otherwise the fringe of a confident false detection would grow.
-                let end = qv + Vector3::from(*own);
-                if (end - line.foot(&end)).norm() > agree {
-                    return None;
-                }
-            }
-            (d <= d_max).then(|| [foot.x - q[0], foot.y - q[1], foot.z - q[2]])
-        })
-        .collect();
+    let creases = Creases::new(targets, threshold, d_max, settings)?;
+    let out: Vec<Option<[f32; 3]>> =
+        points.par_iter().zip(score).zip(displacement).map(|((q, &s), own)| creases.decide(q, s, own)).collect();
     let sharp = out.iter().map(Option::is_some).collect();
     let displacement = out.into_iter().map(|o| o.unwrap_or([0.0; 3])).collect();
     Ok(Refined { sharp, displacement })
+}
+
+/// Whether point `p` of probability `s` is a target: confidently sharp and among the points
+/// thinning keeps (the fraction `keep`).
+pub(crate) fn is_target(p: &[f32; 3], s: f32, threshold: f32, keep: f64) -> bool {
+    s > threshold && point_kept(p, keep)
+}
+
+/// The crease lines of a set of targets, ready to decide any point's label: the state of
+/// [`refine_labels`] between its two halves. Each point's decision depends only on the point,
+/// its probability and its displacement, so points can be decided in any grouping (a streamed
+/// cloud's chunks) with the same answer.
+pub(crate) struct Creases {
+    /// The target index and each target's line; `None` with too few targets, where the
+    /// network's answer stands.
+    lines: Option<(NeighborIndex, Vec<Line>)>,
+    threshold: f32,
+    d_max: f32,
+    settings: Refinement,
+}
+
+impl Creases {
+    /// The lines of `targets` (end points of the confident points, in point order).
+    ///
+    /// # Errors
+    /// Invalid settings or `d_max`.
+    pub(crate) fn new(
+        targets: Vec<[f32; 3]>,
+        threshold: f32,
+        d_max: f32,
+        settings: &Refinement,
+    ) -> Result<Creases, LearnedError> {
+        settings.validate()?;
+        if !(d_max.is_finite() && d_max > 0.0) {
+            return Err(LearnedError::Config(format!("refinement d_max {d_max} must be positive")));
+        }
+        let mut creases = Creases { lines: None, threshold, d_max, settings: *settings };
+        if targets.len() < settings.min_targets {
+            return Ok(creases);
+        }
+        let index =
+            NeighborIndex::new(&targets).map_err(|e| LearnedError::Config(format!("refinement targets: {e}")))?;
+        let radius = settings.radius * d_max;
+        let r2 = radius * radius;
+        let lines: Vec<Line> = targets
+            .par_iter()
+            .map(|t| {
+                let near = index.knn_one(t, LINE_TARGETS).into_iter().filter(|&(_, d2)| d2 <= r2);
+                Line::fit(t, near.map(|(k, _)| &targets[k as usize]))
+            })
+            .collect();
+        creases.lines = Some((index, lines));
+        Ok(creases)
+    }
+
+    /// Point `q`'s label and step onto its crease: `Some(step)` when sharp.
+    pub(crate) fn decide(&self, q: &[f32; 3], s: f32, own: &[f32; 3]) -> Option<[f32; 3]> {
+        let Some((index, lines)) = &self.lines else {
+            return (s > self.threshold).then_some(*own);
+        };
+        let settings = &self.settings;
+        let d_max = self.d_max;
+        let radius = settings.radius * d_max;
+        let r2 = radius * radius;
+        if s <= settings.gate * self.threshold {
+            return None;
+        }
+        let near: Vec<u32> =
+            index.knn_one(q, settings.votes).into_iter().filter(|&(_, d2)| d2 <= r2).map(|(k, _)| k).collect();
+        if near.len() < settings.min_targets.min(settings.votes) {
+            return None;
+        }
+        let qv = Vector3::from(*q);
+        let mut feet: Vec<(f32, Vector3<f32>, &Line)> = near
+            .iter()
+            .map(|&k| {
+                let line = &lines[k as usize];
+                let foot = line.foot(&qv);
+                ((qv - foot).norm(), foot, line)
+            })
+            .collect();
+        feet.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (d, foot, line) = feet[feet.len() / 2];
+        if line.spread > settings.max_spread * d_max {
+            // The end points around here do not line up (a crease the network is unsure of):
+            // their line says nothing, the network's own answer stands.
+            return (s > self.threshold).then_some(*own);
+        }
+        if s <= self.threshold {
+            // An unsure point joins the band only if its own end point lies on the line too;
+            // otherwise the fringe of a confident false detection would grow.
+            let end = qv + Vector3::from(*own);
+            if (end - line.foot(&end)).norm() > settings.agree * d_max {
+                return None;
+            }
+        }
+        (d <= d_max).then(|| [foot.x - q[0], foot.y - q[1], foot.z - q[2]])
+    }
 }
 
 /// Most targets a line is fitted to (the nearest within the radius). A training-density cloud
