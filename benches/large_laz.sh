@@ -7,9 +7,10 @@
 # Usage: bash benches/large_laz.sh [N ...]   (default: 1000000 10000000); above MEMORY_MAX
 # points (default 20000000) only the streamed detection runs.
 # Prints a Markdown table; needs laspy and lazrs (scripts/setup.sh) and /usr/bin/time.
+# SFCNET_BIN names another sfcnet binary (default: target/release/sfcnet).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin=target/release/sfcnet
+bin=${SFCNET_BIN:-target/release/sfcnet}
 [ -x "$bin" ] || cargo build --release --locked
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT

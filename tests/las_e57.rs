@@ -495,3 +495,53 @@ fn a_streamed_detection_writes_the_file_the_in_memory_one_writes() {
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("--stream on needs LAS/LAZ"));
 }
+
+#[test]
+fn info_on_a_las_file_reads_it_in_chunks_and_says_what_the_whole_read_says() {
+    // `sfcnet info` reads LAS/LAZ in chunks; its count, bounds, origin, normals and attributes
+    // are those of the whole cloud as `read_las` reads it.
+    let d = tempfile::tempdir().unwrap();
+    let path = d.path().join("a.laz");
+    attributed_laz(&path, 3000);
+    let whole = read_las(&path).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_sfcnet")).arg("info").arg(&path).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let (lo, hi) = whole.bounds().unwrap();
+    let o = whole.origin();
+    let show = |p: [f32; 3]| -> String {
+        (0..3).map(|a| sfcnet::geometry::cloud::format_coordinate(o[a], p[a])).collect::<Vec<_>>().join(" ")
+    };
+    let attrs: Vec<String> = whole.attributes().iter().map(|a| format!("{} ({:?})", a.name(), a.scalar())).collect();
+    for line in [
+        "points:     3000".to_string(),
+        format!("bounds:     min [{}]  max [{}]", show(lo), show(hi)),
+        format!("origin:     [{} {} {}]", o[0], o[1], o[2]),
+        "normals:    yes".to_string(),
+        format!("attributes: {}", attrs.join(", ")),
+    ] {
+        assert!(text.contains(&line), "`{line}` missing from:\n{text}");
+    }
+}
+
+#[test]
+fn only_large_las_to_las_detections_stream_by_default() {
+    use sfcnet::output::stream::streams_by_default;
+    let d = tempfile::tempdir().unwrap();
+    let small = d.path().join("small.laz");
+    attributed_laz(&small, 100);
+    let out = d.path().join("out.laz");
+    assert!(!streams_by_default(&small, None, &out, None).unwrap(), "100 points");
+    assert!(!streams_by_default(&small, None, &d.path().join("out.ply"), None).unwrap(), "PLY output");
+    // A LAS header that declares 20 million points (the count is all the decision reads).
+    let mut bytes = std::fs::read(&small).unwrap();
+    bytes[247..255].copy_from_slice(&20_000_000u64.to_le_bytes());
+    let big = d.path().join("big.laz");
+    std::fs::write(&big, &bytes).unwrap();
+    assert!(streams_by_default(&big, None, &out, None).unwrap(), "20M points, LAZ to LAZ");
+    assert!(!streams_by_default(&big, None, &out, Some(Format::Ply)).unwrap(), "20M points, PLY output");
+    let fake = d.path().join("fake.las");
+    std::fs::write(&fake, b"not a LAS file at all").unwrap();
+    let e = streams_by_default(&fake, None, &out, None).unwrap_err().to_string();
+    assert!(e.contains("fake.las"), "{e}");
+}

@@ -84,6 +84,12 @@ pub trait Detector: Sync {
     /// # Errors
     /// [`DetectError`] for clouds the method cannot handle or invalid parameters.
     fn detect(&self, points: &[[f32; 3]]) -> Result<Detection, DetectError>;
+
+    /// This detector as the learned one, for what only it does (a streamed detection,
+    /// [`crate::output::stream`]); `None` for every other method.
+    fn as_learned(&self) -> Option<&learned::LearnedDetector> {
+        None
+    }
 }
 
 /// A detection expressed in the user's coordinates, with the consolidated positions.

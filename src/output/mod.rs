@@ -84,7 +84,9 @@ pub enum DetectFileError {
 }
 
 /// Reads `input`, detects with `detector` and writes the annotated cloud to `output` (formats
-/// by extension), as `sfcnet detect` does; returns the number of sharp points.
+/// by extension), as `sfcnet detect` does; returns the number of sharp points. A large LAS/LAZ
+/// file is streamed in chunks with the learned method, as the CLI's `--stream auto` does
+/// ([`stream::streams_by_default`]).
 ///
 /// # Errors
 /// [`DetectFileError`]: the file and place of an I/O problem, or the detector's failure.
@@ -94,6 +96,13 @@ pub fn detect_file(
     detector: &dyn crate::detect::Detector,
     options: crate::io::WriteOptions,
 ) -> Result<usize, DetectFileError> {
+    if let Some(learned) = detector.as_learned()
+        && stream::streams_by_default(input, None, output, None)?
+    {
+        let las = stream::las_options_for(output, &options.las);
+        let r = stream::detect_las_streamed(input, output, learned, &las, stream::DEFAULT_CHUNK_POINTS, true)?;
+        return Ok(r.sharp as usize);
+    }
     let cloud = crate::io::read_cloud(input, None)?;
     let f = crate::detect::detect_cloud(cloud.positions(), detector)
         .map_err(|e| DetectFileError::Detection { path: input.to_path_buf(), reason: e.to_string() })?;

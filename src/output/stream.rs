@@ -9,7 +9,7 @@ use std::path::Path;
 use super::{DetectFileError, annotate_detection};
 use crate::detect::learned::LearnedDetector;
 use crate::geometry::normalize::Normalization;
-use crate::io::{LasChunkWriter, LasChunks, LasWriteOptions, las_grid};
+use crate::io::{Format, LasChunkWriter, LasChunks, LasWriteOptions, las_grid, las_point_count};
 
 /// Points per chunk of [`detect_las_streamed`] by default: about 100 MiB of working memory
 /// with a scan's usual attributes.
@@ -19,6 +19,34 @@ pub const DEFAULT_CHUNK_POINTS: usize = 1 << 20;
 /// path holds about 130 bytes per point (1.3 GiB at 10 million, docs/results.md), the
 /// streamed one a bounded amount at the cost of two more reads of the file.
 pub const STREAM_AUTO_POINTS: u64 = 10_000_000;
+
+/// Whether a detection from `input` to `output` streams by default: both LAS/LAZ (by
+/// extension, or by the formats given) and the input's header declares more than
+/// [`STREAM_AUTO_POINTS`] points. Every entry point that detects file to file (the CLI's
+/// `--stream auto`, [`super::detect_file`] and through it the C ABI and the C++ API) decides
+/// with this, for the learned method.
+///
+/// # Errors
+/// An unreadable input or one that is not LAS.
+pub fn streams_by_default(
+    input: &Path,
+    input_format: Option<Format>,
+    output: &Path,
+    output_format: Option<Format>,
+) -> Result<bool, crate::io::IoError> {
+    let las = |p: &Path, f: Option<Format>| f.or_else(|| Format::from_path(p)) == Some(Format::Las);
+    if !(las(input, input_format) && las(output, output_format)) {
+        return Ok(false);
+    }
+    Ok(las_point_count(input)? > STREAM_AUTO_POINTS)
+}
+
+/// The LAS options of a write to `path`: `options`, compressed when the extension is `.laz`
+/// (as [`crate::io::write_cloud`] does).
+pub fn las_options_for(path: &Path, options: &LasWriteOptions) -> LasWriteOptions {
+    let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
+    LasWriteOptions { compress: options.compress || laz, ..*options }
+}
 
 /// What [`detect_las_streamed`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -371,8 +371,9 @@ fn run(cli: Cli) -> Result<(), String> {
             stream,
             chunk_points,
         } => {
-            let streamable = input_format.map(Format::from).or_else(|| Format::from_path(&input)) == Some(Format::Las)
-                && output_format.map(Format::from).or_else(|| Format::from_path(&output)) == Some(Format::Las)
+            let (in_fmt, out_fmt) = (input_format.map(Format::from), output_format.map(Format::from));
+            let streamable = in_fmt.or_else(|| Format::from_path(&input)) == Some(Format::Las)
+                && out_fmt.or_else(|| Format::from_path(&output)) == Some(Format::Las)
                 && consolidated.is_none()
                 && matches!(detection.method, Method::Learned);
             let streamed = match stream {
@@ -385,13 +386,15 @@ fn run(cli: Cli) -> Result<(), String> {
                 StreamArg::On => true,
                 StreamArg::Auto => {
                     streamable
-                        && sfcnet::io::las_point_count(&input).map_err(|e| e.to_string())?
-                            > sfcnet::output::stream::STREAM_AUTO_POINTS
+                        && sfcnet::output::stream::streams_by_default(&input, in_fmt, &output, out_fmt)
+                            .map_err(|e| e.to_string())?
                 }
             };
             if streamed {
-                let laz = output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-                let las = sfcnet::io::LasWriteOptions { classify_sharp, compress: laz, ..Default::default() };
+                let las = sfcnet::output::stream::las_options_for(
+                    &output,
+                    &sfcnet::io::LasWriteOptions { classify_sharp, ..Default::default() },
+                );
                 let det = detection.learned()?;
                 let r =
                     sfcnet::output::stream::detect_las_streamed(&input, &output, &det, &las, chunk_points, cli.quiet)
@@ -437,8 +440,19 @@ fn run(cli: Cli) -> Result<(), String> {
         }
         Command::Info { input, input_format, scan } => {
             let fmt = input_format.map(Format::from).or_else(|| Format::from_path(&input));
-            let (cloud, scans) = read_input(&input, fmt, scan)?;
-            let (lo, hi) = cloud.bounds().ok_or("empty cloud")?;
+            // A LAS/LAZ file is read in chunks, so that any size fits in memory: its count and
+            // bounds from the whole file, the rest from its first point (every chunk has the
+            // whole file's origin, grid and attributes).
+            let (cloud, scans, count, bounds) = if fmt == Some(Format::Las) && scan.is_none() {
+                let mut chunks = sfcnet::io::LasChunks::open(&input, cli.quiet).map_err(|e| e.to_string())?;
+                let first = chunks.next_chunk(1).map_err(|e| e.to_string())?.unwrap_or_default();
+                (first, None, chunks.len(), chunks.bounds())
+            } else {
+                let (cloud, scans) = read_input(&input, fmt, scan)?;
+                let (n, b) = (cloud.len() as u64, cloud.bounds());
+                (cloud, scans, n, b)
+            };
+            let (lo, hi) = bounds.ok_or("empty cloud")?;
             let o = cloud.origin();
             let show = |p: [f32; 3]| -> String {
                 let t: Vec<String> = (0..3).map(|a| sfcnet::geometry::cloud::format_coordinate(o[a], p[a])).collect();
@@ -446,7 +460,7 @@ fn run(cli: Cli) -> Result<(), String> {
             };
             println!("file:       {}", input.display());
             println!("format:     {}", fmt.map_or("?", Format::name));
-            println!("points:     {}", cloud.len());
+            println!("points:     {count}");
             println!("bounds:     min [{}]  max [{}]", show(lo), show(hi));
             if cloud.has_origin() {
                 println!("origin:     [{} {} {}] (positions are held relative to it in f32)", o[0], o[1], o[2]);

@@ -466,4 +466,8 @@ impl Detector for LearnedDetector {
     fn detect(&self, points: &[[f32; 3]]) -> Result<Detection, DetectError> {
         Ok(self.detect_normalized(points)?)
     }
+
+    fn as_learned(&self) -> Option<&LearnedDetector> {
+        Some(self)
+    }
 }
