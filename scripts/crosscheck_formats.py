@@ -203,6 +203,34 @@ def e57_checks(tmp, rng):
     print(f"ok  pye57 E57, 2 posed scans: {got.shape[0]} valid points, "
           f"{skipped} invalid skipped, max coordinate difference {err:.2e}, colours identical")
 
+    # sfcnet writes E57 too: pye57 reads every point, its coordinates, intensity and colours;
+    # sfcnet reads the detection's fields back from the sfcnet extension, equal to the LAS's.
+    out_e57 = os.path.join(tmp, "detected.e57")
+    sfcnet("detect", path, "-o", out_e57)
+    r = pye57.E57(out_e57)
+    if r.scan_count != 1:
+        fail(f"E57 written by sfcnet: {r.scan_count} scans, not 1")
+    # read_scan reads the standard fields asked for and leaves the extension's alone
+    # (read_scan_raw refuses fields it does not know).
+    d = r.read_scan(0, intensity=True, colors=True, transform=False, ignore_missing_fields=True)
+    xyz = np.column_stack([d["cartesianX"], d["cartesianY"], d["cartesianZ"]])
+    if xyz.shape[0] != expect.shape[0]:
+        fail(f"E57 written by sfcnet: pye57 reads {xyz.shape[0]} points, not {expect.shape[0]}")
+    err_e57 = np.abs(xyz - expect[:, :3]).max()
+    # f32 local positions about an f64 origin: a few 10^-7 of the extent.
+    if err_e57 > 1e-5:
+        fail(f"E57 written by sfcnet: coordinates differ by {err_e57}")
+    if not np.array_equal(np.asarray(d["colorRed"], dtype=float), expect[:, 3]):
+        fail("E57 written by sfcnet: colours differ")
+    if "intensity" not in d or len(d["intensity"]) != xyz.shape[0]:
+        fail("E57 written by sfcnet: no intensity")
+    info_e57 = sfcnet("info", out_e57)
+    for name in ("sharp (U8)", "sharpness (F32)", "dx (F32)", "scan (U16)"):
+        if name not in info_e57:
+            fail(f"E57 written by sfcnet: sfcnet does not read `{name}` back:\n{info_e57}")
+    print(f"ok  sfcnet E57 read by pye57: {xyz.shape[0]} points, coordinates within {err_e57:.1e}, "
+          "colours identical; the detection's fields read back by name")
+
 
 def main():
     rng = np.random.default_rng(20261218)

@@ -321,8 +321,43 @@ fn hostile_las_and_e57_files_are_refused_by_name_and_place() {
         assert!(e.contains(name), "{e}");
     }
     assert!(read_e57(&d.path().join("missing.e57"), None).unwrap_err().to_string().contains("missing.e57"));
-    let e = write_cloud(&d.path().join("x.e57"), &c, None, WriteOptions::default()).unwrap_err().to_string();
-    assert!(e.contains("writing E57 is not supported"), "{e}");
+}
+
+#[test]
+fn e57_round_trip_keeps_coordinates_fields_normals_and_the_detection() {
+    let d = tempfile::tempdir().unwrap();
+    let pts = box_points(800, [5e5, 4e6, 80.0], 12.0, 9);
+    let mut c = PointCloud::from_world(&pts, None).unwrap();
+    let n = c.len();
+    c.set_normals(Some((0..n).map(|i| [0.25, (i % 2) as f32, -0.5]).collect())).unwrap();
+    let u16s: Vec<u8> = (0..n).map(|i| (i * 31 % 65536) as u16).flat_map(u16::to_le_bytes).collect();
+    c.add_attribute(Attribute::from_le_bytes("intensity", Scalar::U16, u16s).unwrap()).unwrap();
+    for (k, name) in ["red", "green", "blue"].into_iter().enumerate() {
+        c.add_attribute(Attribute::from_u8(name, (0..n).map(|i| ((i + k) % 256) as u8).collect())).unwrap();
+    }
+    c.add_attribute(Attribute::from_u8("sharp", (0..n).map(|i| u8::from(i % 3 == 0)).collect())).unwrap();
+    c.add_attribute(Attribute::from_f32("sharpness", &(0..n).map(|i| i as f32 / n as f32).collect::<Vec<_>>()))
+        .unwrap();
+    let i32s: Vec<u8> = (0..n).flat_map(|i| (i as i32 - 400).to_le_bytes()).collect();
+    c.add_attribute(Attribute::from_le_bytes("segment", Scalar::I32, i32s).unwrap()).unwrap();
+    let path = d.path().join("r.e57");
+    write_cloud(&path, &c, None, WriteOptions::default()).unwrap();
+    let (back, report) = read_e57(&path, None).unwrap();
+    assert_eq!(report.scans.len(), 1);
+    assert_eq!(back.len(), n);
+    // Coordinates are written as f64 world coordinates: exact up to the f32 local positions.
+    let err = max_diff(&world(&back), &world(&c));
+    assert!(err <= 12.0 * 2f64.powi(-23), "coordinates moved by {err}");
+    assert_eq!(back.normals().unwrap(), c.normals().unwrap());
+    for a in c.attributes() {
+        let b = back.attribute(a.name()).unwrap_or_else(|| panic!("`{}` lost", a.name()));
+        assert_eq!(b.to_f64(), a.to_f64(), "`{}`", a.name());
+        assert_eq!(b.scalar(), a.scalar(), "`{}`", a.name());
+    }
+    // The same cloud gives the same bytes.
+    let again = d.path().join("again.e57");
+    write_cloud(&again, &c, None, WriteOptions::default()).unwrap();
+    assert!(std::fs::read(&again).unwrap() == std::fs::read(&path).unwrap(), "E57 output is not deterministic");
 }
 
 #[test]
@@ -341,7 +376,7 @@ fn laspy_lazrs_and_pye57_exchange_files_with_sfcnet() {
     let out = Command::new("python3").arg(script).arg(env!("CARGO_BIN_EXE_sfcnet")).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(text.lines().filter(|l| l.starts_with("ok ")).count(), 14, "{text}");
+    assert_eq!(text.lines().filter(|l| l.starts_with("ok ")).count(), 15, "{text}");
 }
 
 #[test]
@@ -483,6 +518,19 @@ fn a_streamed_detection_writes_the_file_the_in_memory_one_writes() {
     let sharp = back.attribute("sharp").unwrap().to_f64().iter().filter(|&&v| v != 0.0).count();
     assert!(sharp > 500 && sharp < 12_000, "{sharp} of 24000 points sharp on a box");
     assert!(memory == streamed, "the streamed output differs from the in-memory one");
+    // Streamed onto its own input: the input is read to the end before it is replaced.
+    let same = d.path().join("same.laz");
+    std::fs::copy(&input, &same).unwrap();
+    let st = Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+        .args(["-q", "detect"])
+        .arg(&same)
+        .arg("-o")
+        .arg(&same)
+        .args(["--thin", "10000", "--stream", "on", "--chunk-points", "3000"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(std::fs::read(&same).unwrap() == memory, "detecting a file onto itself changed the answer");
     // Streaming needs LAS in and out.
     let st = Command::new(env!("CARGO_BIN_EXE_sfcnet"))
         .args(["-q", "detect"])
@@ -544,4 +592,40 @@ fn only_large_las_to_las_detections_stream_by_default() {
     std::fs::write(&fake, b"not a LAS file at all").unwrap();
     let e = streams_by_default(&fake, None, &out, None).unwrap_err().to_string();
     assert!(e.contains("fake.las"), "{e}");
+}
+
+#[test]
+fn a_streamed_pipeline_writes_the_file_the_in_memory_one_writes() {
+    // readers.las → filters.sharp_features → writers.las, streamed and not: the same file.
+    let d = tempfile::tempdir().unwrap();
+    let input = d.path().join("in.laz");
+    attributed_laz(&input, 12_000);
+    let run = |stream: &str, out: &str, stages: &str| {
+        let yaml = d.path().join(format!("{out}.yaml"));
+        let text = format!(
+            "pipeline:\n  - type: readers.las\n    filename: \"{}\"\n{stages}  - type: writers.las\n    filename: \"{}\"\n    classify_sharp: 20\n",
+            input.display(),
+            d.path().join(out).display()
+        );
+        std::fs::write(&yaml, text).unwrap();
+        Command::new(env!("CARGO_BIN_EXE_sfcnet"))
+            .args(["-q", "pipeline", "run"])
+            .arg(&yaml)
+            .args(["--stream", stream])
+            .output()
+            .unwrap()
+    };
+    let detect = "  - type: filters.sharp_features\n    thin: 6000\n";
+    for (stream, out) in [("off", "memory.laz"), ("on", "streamed.laz")] {
+        let o = run(stream, out, detect);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let memory = std::fs::read(d.path().join("memory.laz")).unwrap();
+    assert!(memory == std::fs::read(d.path().join("streamed.laz")).unwrap(), "the streamed pipeline's file differs");
+    let classes = read_cloud(&d.path().join("memory.laz"), None).unwrap().attribute("classification").unwrap().to_f64();
+    assert!(classes.contains(&20.0), "no point classified sharp");
+    // Another chain cannot stream.
+    let o = run("on", "other.laz", "  - type: filters.normalize\n");
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("streaming needs"), "{}", String::from_utf8_lossy(&o.stderr));
 }

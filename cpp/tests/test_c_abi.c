@@ -357,7 +357,16 @@ int main(void) {
       CHECK(strstr(sfcnet_last_error(), "no_such_cloud.las") != NULL);
       CHECK(sfcnet_detect_file(&lp, NULL, "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
       CHECK(sfcnet_detect_file(NULL, "test_c_abi_box.xyz", "x.ply", NULL) == SFCNET_ERROR_NULL_POINTER);
-      CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "x.e57", NULL) == SFCNET_ERROR_IO);
+      /* OBJ is read, not written. */
+      CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "x.obj", NULL) == SFCNET_ERROR_IO);
+      CHECK(sfcnet_detect_file(&lp, "test_c_abi_box.xyz", "test_c_abi_box.e57", NULL) == SFCNET_OK);
+      {
+        FILE *fe = fopen("test_c_abi_box.e57", "rb");
+        char sig[8] = {0};
+        CHECK(fe != NULL && fread(sig, 1, 8, fe) == 8 && memcmp(sig, "ASTM-E57", 8) == 0);
+        if (fe) fclose(fe);
+      }
+      remove("test_c_abi_box.e57");
       remove("test_c_abi_box.xyz");
       remove("test_c_abi_box.las");
       remove("test_c_abi_box.ply");

@@ -493,7 +493,7 @@ fn file_ops() -> Vec<OpSpec> {
             name: "write",
             human: "File: Export Point Cloud",
             python: "save_current_point_cloud",
-            description: "Writes the current cloud (PLY, PCD, XYZ by extension) and passes it on unchanged.",
+            description: "Writes the current cloud (PLY, PCD, XYZ, E57 by extension) and passes it on unchanged.",
             params: vec![
                 path_param(true, "The file to write."),
                 ParamSpec {
@@ -504,7 +504,7 @@ fn file_ops() -> Vec<OpSpec> {
                     help: "Write PLY/PCD as text instead of binary.",
                 },
             ],
-            stages: &["writers.ply", "writers.pcd", "writers.xyz"],
+            stages: &["writers.ply", "writers.pcd", "writers.xyz", "writers.e57"],
             reader: false,
             run: run_write,
         },
@@ -982,20 +982,83 @@ fn run_write(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
 
 fn run_write_las(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {
     let path = std::path::Path::new(a.path("filename")?);
+    crate::io::write_las(path, cloud, &las_write_options(a, path)?).map_err(err)?;
+    Ok(cloud.clone())
+}
+
+/// The LAS options that `write_las`'s arguments `a` name, for a write to `path`.
+fn las_write_options(a: &Args, path: &std::path::Path) -> Result<crate::io::LasWriteOptions, String> {
     let scale = [a.float("scale_x")?, a.float("scale_y")?, a.float("scale_z")?];
     let classify = a.int("classify_sharp")?;
-    let las = crate::io::LasWriteOptions {
+    if scale.iter().any(|&s| s > 0.0) && !scale.iter().all(|&s| s > 0.0) {
+        return Err("scale_x, scale_y and scale_z are set together (all 0 for the automatic grid)".into());
+    }
+    Ok(crate::io::LasWriteOptions {
         compress: path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz")),
         minor_version: Some(a.int("minor_version")? as u8),
         scale: scale.iter().all(|&s| s > 0.0).then_some(scale),
         offset: None,
         classify_sharp: u8::try_from(classify).ok(),
-    };
-    if scale.iter().any(|&s| s > 0.0) && !scale.iter().all(|&s| s > 0.0) {
-        return Err("scale_x, scale_y and scale_z are set together (all 0 for the automatic grid)".into());
+    })
+}
+
+/// Runs the chain `read` → `sharp_features` → `write_las` (each stage's resolved `values`) as
+/// a streamed detection ([`crate::output::stream`]) when `streaming` asks for it: always for
+/// [`Streaming::On`], for [`Streaming::Auto`] when the CLI's `detect` would
+/// ([`crate::output::stream::streams_by_default`]). Returns whether it ran; the output file is
+/// the one the three stages write one after another.
+///
+/// # Errors
+/// [`Streaming::On`] for a chain that cannot stream (another shape, another method, a scan
+/// index, not LAS/LAZ in and out), or the detection's error.
+pub fn run_streamed_chain(
+    ops: [&OpSpec; 3],
+    values: [&[(&'static str, Value)]; 3],
+    streaming: Streaming,
+) -> Result<bool, String> {
+    use crate::output::stream::{DEFAULT_CHUNK_POINTS, detect_las_streamed, streams_by_default};
+    if streaming == Streaming::Off {
+        return Ok(false);
     }
-    crate::io::write_las(path, cloud, &las).map_err(err)?;
-    Ok(cloud.clone())
+    let refuse = |why: &str| {
+        if streaming == Streaming::On { Err(format!("streaming needs {why}")) } else { Ok(false) }
+    };
+    if ops.map(|o| o.name) != ["read", "sharp_features", "write_las"] {
+        return refuse("a pipeline of a LAS/LAZ reader, sharp features and a LAS/LAZ writer, one after another");
+    }
+    let (r, d, w) =
+        (Args::new("read", values[0]), Args::new("sharp_features", values[1]), Args::new("write_las", values[2]));
+    let cfg = detector_config(&d)?;
+    if r.int("scan")? >= 0 || cfg.method != Method::Learned {
+        return refuse("the learned method and no scan index");
+    }
+    let (input, output) = (std::path::Path::new(r.path("filename")?), std::path::Path::new(w.path("filename")?));
+    let las = |p: &std::path::Path| crate::io::Format::from_path(p) == Some(crate::io::Format::Las);
+    if !(las(input) && las(output)) {
+        return refuse("LAS/LAZ input and output");
+    }
+    // Without thinning a streamed detection would hold every sharp point: that stays in memory.
+    if streaming == Streaming::Auto
+        && (cfg.thinning == Thinning::Off || !streams_by_default(input, None, output, None).map_err(err)?)
+    {
+        return Ok(false);
+    }
+    let det = cfg.build_learned().map_err(err)?;
+    detect_las_streamed(input, output, &det, &las_write_options(&w, output)?, DEFAULT_CHUNK_POINTS, true)
+        .map_err(err)?;
+    Ok(true)
+}
+
+/// Whether a file-to-file detection reads a LAS/LAZ file in chunks ([`crate::output::stream`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Streaming {
+    /// Where it can, above [`crate::output::stream::STREAM_AUTO_POINTS`] points.
+    #[default]
+    Auto,
+    /// Always; an error where it cannot.
+    On,
+    /// Never.
+    Off,
 }
 
 fn run_reconstruction_handoff(a: &Args, cloud: &PointCloud) -> Result<PointCloud, String> {

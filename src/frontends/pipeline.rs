@@ -24,7 +24,7 @@ use serde::Deserialize;
 use serde_saphyr::Spanned;
 use thiserror::Error;
 
-use crate::frontends::ops::{OpSpec, ParamType, Value, find, registry};
+use crate::frontends::ops::{OpSpec, ParamType, Streaming, Value, find, registry};
 
 /// The pipeline format version this build reads.
 pub const VERSION: u32 = 1;
@@ -592,32 +592,66 @@ pub fn jobs(p: &Pipeline) -> Result<Vec<Job>, PipelineError> {
 }
 
 /// Runs one job: every output goes to a staging folder first and is moved into place only when
-/// all stages succeeded. Returns the files written.
+/// all stages succeeded. Returns the files written. A large LAS/LAZ file through a reader, the
+/// learned sharp features and a LAS/LAZ writer is streamed, as `sfcnet detect` streams it.
 ///
 /// # Errors
 /// The first failing stage, named by its tag and type.
 pub fn run_job(job: &Job) -> Result<Vec<PathBuf>, String> {
+    run_job_streaming(job, Streaming::Auto)
+}
+
+/// [`run_job`], streaming as `streaming` says ([`crate::frontends::ops::run_streamed_chain`]).
+///
+/// # Errors
+/// As [`run_job`], and [`Streaming::On`] for a job that cannot stream.
+pub fn run_job_streaming(job: &Job, streaming: Streaming) -> Result<Vec<PathBuf>, String> {
     let staging = tempfile::tempdir().map_err(|e| e.to_string())?;
     let mut moves: Vec<(PathBuf, PathBuf)> = Vec::new();
-    let mut outputs: Vec<Option<crate::PointCloud>> = vec![None; job.stages.len()];
-    for (i, s) in job.stages.iter().enumerate() {
-        let mut values = s.values.clone();
-        for (spec, (_, v)) in s.op.params.iter().zip(values.iter_mut()) {
-            if let (ParamType::Path { save: true }, Value::Path(t)) = (&spec.kind, &*v) {
-                let ext = Path::new(t).extension().and_then(|e| e.to_str()).unwrap_or("out");
-                let tmp = staging.path().join(format!("{}.{ext}", moves.len()));
-                moves.push((tmp.clone(), PathBuf::from(t)));
-                *v = Value::Path(tmp.display().to_string());
+    let staged: Vec<Vec<(&'static str, Value)>> = job
+        .stages
+        .iter()
+        .map(|s| {
+            let mut values = s.values.clone();
+            for (spec, (_, v)) in s.op.params.iter().zip(values.iter_mut()) {
+                if let (ParamType::Path { save: true }, Value::Path(t)) = (&spec.kind, &*v) {
+                    let ext = Path::new(t).extension().and_then(|e| e.to_str()).unwrap_or("out");
+                    let tmp = staging.path().join(format!("{}.{ext}", moves.len()));
+                    moves.push((tmp.clone(), PathBuf::from(t)));
+                    *v = Value::Path(tmp.display().to_string());
+                }
             }
+            values
+        })
+        .collect();
+    let chain = match (&job.stages[..], &staged[..]) {
+        ([a, b, c], [va, vb, vc]) if a.input.is_none() && b.input == Some(0) && c.input == Some(1) => {
+            Some(([&a.op, &b.op, &c.op], [&va[..], &vb[..], &vc[..]]))
         }
-        let empty = crate::PointCloud::default();
-        let input = match s.input {
-            Some(j) => outputs[j].as_ref().ok_or_else(|| format!("stage `{}`: its input did not run", s.tag))?,
-            None => &empty,
-        };
-        let out = crate::frontends::ops::run(&s.op, &values, input)
-            .map_err(|e| format!("stage `{}` ({}): {e}", s.tag, s.kind))?;
-        outputs[i] = Some(out);
+        _ => None,
+    };
+    let streamed = match chain {
+        Some((ops, values)) => crate::frontends::ops::run_streamed_chain(ops, values, streaming).map_err(|e| {
+            let tags: Vec<String> = job.stages.iter().map(|s| format!("`{}` ({})", s.tag, s.kind)).collect();
+            format!("stages {} (streamed): {e}", tags.join(", "))
+        })?,
+        None if streaming == Streaming::On => {
+            return Err("streaming needs a pipeline of a LAS/LAZ reader, sharp features and a LAS/LAZ writer, one after another".into());
+        }
+        None => false,
+    };
+    if !streamed {
+        let mut outputs: Vec<Option<crate::PointCloud>> = vec![None; job.stages.len()];
+        for (i, (s, values)) in job.stages.iter().zip(&staged).enumerate() {
+            let empty = crate::PointCloud::default();
+            let input = match s.input {
+                Some(j) => outputs[j].as_ref().ok_or_else(|| format!("stage `{}`: its input did not run", s.tag))?,
+                None => &empty,
+            };
+            let out = crate::frontends::ops::run(&s.op, values, input)
+                .map_err(|e| format!("stage `{}` ({}): {e}", s.tag, s.kind))?;
+            outputs[i] = Some(out);
+        }
     }
     let mut written = Vec::new();
     for (tmp, dst) in moves {

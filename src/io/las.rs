@@ -462,10 +462,12 @@ impl LasChunks {
         let mut las = open_las(path)?;
         let layout = layout_of(&las.format);
         let total = las.total;
-        let normal_dims: Vec<usize> = (0..las.extra.len())
-            .filter(|&k| las.extra[k].kind.is_some() && NORMAL_NAMES.contains(&las.extra[k].name.as_str()))
-            .collect();
-        let has_normals = NORMAL_NAMES.iter().all(|n| normal_dims.iter().any(|&k| las.extra[k].name == *n));
+        // The dimension that becomes each normal component is the last of that name, as in
+        // `Columns::into_cloud`.
+        let last =
+            |n: &str| (0..las.extra.len()).rev().find(|&k| las.extra[k].kind.is_some() && las.extra[k].name == n);
+        let normal_dims: Vec<usize> = NORMAL_NAMES.iter().filter_map(|n| last(n)).collect();
+        let has_normals = normal_dims.len() == NORMAL_NAMES.len();
         let mut schema = Schema { flags: [false; 7], normals: has_normals };
         let mut bounds: Option<([i32; 3], [i32; 3])> = None;
         let progress = crate::progress::bar(total, "scanning LAS", quiet);
@@ -557,8 +559,9 @@ impl LasChunks {
             })?;
         }
         let path = &self.path;
-        let cloud = cloud_at_origin(&ints, self.las.grid, self.origin).map_err(|e| malformed(path, "point data", e))?;
-        cols.into_cloud(cloud, &self.las.extra, &self.schema).map_err(|e| malformed(path, "point data", e)).map(Some)
+        let at = format!("points {}..{end}", end - want);
+        let cloud = cloud_at_origin(&ints, self.las.grid, self.origin).map_err(|e| malformed(path, at.clone(), e))?;
+        cols.into_cloud(cloud, &self.las.extra, &self.schema).map_err(|e| malformed(path, at, e)).map(Some)
     }
 }
 
@@ -861,7 +864,8 @@ pub fn write_las(path: &Path, cloud: &PointCloud, options: &LasWriteOptions) -> 
 /// attributes, then [`LasChunkWriter::close`], which writes the bounds and counts.
 pub struct LasChunkWriter {
     path: std::path::PathBuf,
-    writer: Writer<BufWriter<File>>,
+    /// `None` once closed.
+    writer: Option<Writer<BufWriter<File>>>,
     format: LasFormat,
     layout: RecordLayout,
     record_len: usize,
@@ -938,7 +942,7 @@ impl LasChunkWriter {
         let record_len = layout.base + extra_len;
         Ok(LasChunkWriter {
             path: path.to_path_buf(),
-            writer,
+            writer: Some(writer),
             format,
             layout,
             record_len,
@@ -972,10 +976,13 @@ impl LasChunkWriter {
         let sharp = cloud.attribute("sharp");
         let max_class = if self.extended { 255.0 } else { 31.0 };
         let origin = cloud.origin();
-        let transforms = *self.writer.header().transforms();
+        let written = self.written;
+        let writer =
+            self.writer.as_mut().ok_or_else(|| bad(format!("point {written}"), "the file is closed".into()))?;
+        let transforms = *writer.header().transforms();
         let mut bytes = Vec::with_capacity(record_len * (BATCH as usize).min(cloud.len()));
         for i in 0..cloud.len() {
-            let at = |what: &str| format!("point {}, {what}", self.written + i as u64);
+            let at = |what: &str| format!("point {}, {what}", written + i as u64);
             let p = cloud.positions()[i];
             let start = bytes.len();
             bytes.resize(start + record_len, 0);
@@ -1026,7 +1033,7 @@ impl LasChunkWriter {
                     .with_transforms(transforms)
                     .build_from_bytes(std::mem::take(&mut bytes))
                     .map_err(|e| bad(at("record"), e.to_string()))?;
-                self.writer.write_points(&slab).map_err(|e| bad(at("record"), e.to_string()))?;
+                writer.write_points(&slab).map_err(|e| bad(at("record"), e.to_string()))?;
             }
         }
         self.written += cloud.len() as u64;
@@ -1038,7 +1045,25 @@ impl LasChunkWriter {
     /// # Errors
     /// An OS error.
     pub fn close(mut self) -> Result<(), IoError> {
-        self.writer.close().map_err(|e| IoError::Format { path: self.path.clone(), reason: format!("closing: {e}") })
+        let path = self.path.clone();
+        let Some(mut w) = self.writer.take() else { return Ok(()) };
+        w.close().map_err(|e| {
+            // The `las` writer closes itself again when dropped and panics if that fails too.
+            std::mem::forget(w);
+            IoError::Format { path, reason: format!("closing: {e}") }
+        })
+    }
+}
+
+impl Drop for LasChunkWriter {
+    /// A writer dropped unclosed (a failed detection or write) finishes the file as far as it
+    /// got, without the `las` writer's panic when that fails.
+    fn drop(&mut self) {
+        if let Some(mut w) = self.writer.take()
+            && w.close().is_err()
+        {
+            std::mem::forget(w);
+        }
     }
 }
 

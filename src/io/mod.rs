@@ -23,7 +23,7 @@ use thiserror::Error;
 use crate::geometry::cloud::{CloudError, PointCloud};
 use crate::geometry::mesh::TriMesh;
 
-pub use self::e57::{E57Report, E57ScanReport, read_e57};
+pub use self::e57::{E57Report, E57ScanReport, read_e57, write_e57};
 pub use self::las::{
     LasChunkWriter, LasChunks, LasWriteOptions, STANDARD_FIELDS as LAS_FIELDS, las_grid, las_point_count, read_las,
     write_las,
@@ -243,12 +243,7 @@ pub fn write_cloud(
             let las = LasWriteOptions { compress: options.las.compress || laz, ..options.las };
             return write_las(path, cloud, &las);
         }
-        Format::E57 => {
-            return Err(IoError::Format {
-                path: path.to_path_buf(),
-                reason: "writing E57 is not supported; use .las, .laz or .ply".into(),
-            });
-        }
+        Format::E57 => return write_e57(path, cloud),
         Format::Ply => {
             let enc = match (options.ascii, options.big_endian) {
                 (true, _) => PlyEncoding::Ascii,

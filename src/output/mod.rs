@@ -97,6 +97,7 @@ pub fn detect_file(
     options: crate::io::WriteOptions,
 ) -> Result<usize, DetectFileError> {
     if let Some(learned) = detector.as_learned()
+        && learned.thinning().is_some()
         && stream::streams_by_default(input, None, output, None)?
     {
         let las = stream::las_options_for(output, &options.las);

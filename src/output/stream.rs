@@ -95,6 +95,14 @@ pub fn detect_las_streamed(
 
     source.rewind()?;
     let grid = las_grid(options, Some(source.quantization()), [0.0; 3], [0.0; 3]);
+    // The points go to a file beside the output, which replaces it only when every point is
+    // written: a failure leaves no partial output, and an output that is the input itself is
+    // not truncated while it is still being read.
+    let os = |e: std::io::Error| crate::io::IoError::Os { path: output.to_path_buf(), source: e };
+    let dir = output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let suffix = output.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    let staged =
+        tempfile::Builder::new().prefix(".sfcnet-").suffix(&suffix).tempfile_in(dir).map_err(os)?.into_temp_path();
     let mut writer: Option<LasChunkWriter> = None;
     let mut sharp = 0u64;
     let bar = crate::progress::bar(total, "detecting", quiet);
@@ -107,7 +115,7 @@ pub fn detect_las_streamed(
         let annotated = annotate_detection(&chunk, &d)?;
         let w = match &mut writer {
             Some(w) => w,
-            None => writer.insert(LasChunkWriter::create(output, &annotated, grid, options)?),
+            None => writer.insert(LasChunkWriter::create(&staged, &annotated, grid, options)?),
         };
         w.write(&annotated)?;
         bar.inc(chunk.len() as u64);
@@ -116,5 +124,6 @@ pub fn detect_las_streamed(
     if let Some(w) = writer {
         w.close()?;
     }
+    staged.persist(output).map_err(|e| os(e.error))?;
     Ok(StreamReport { points: total, sharp, subsample: streamed.subsample() })
 }

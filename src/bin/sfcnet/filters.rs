@@ -127,8 +127,14 @@ pub fn run_filter(a: FilterArgs, quiet: bool) -> Result<(), String> {
 
 /// `sfcnet pipeline run`: validates everything first, then runs one job per input file; a
 /// failing input is reported and the others go on.
-pub fn run_pipeline(path: &std::path::Path, sets: &[String], dry_run: bool, quiet: bool) -> Result<(), String> {
-    use sfcnet::frontends::pipeline::{describe, jobs, parse, run_job};
+pub fn run_pipeline(
+    path: &std::path::Path,
+    sets: &[String],
+    dry_run: bool,
+    streaming: sfcnet::frontends::ops::Streaming,
+    quiet: bool,
+) -> Result<(), String> {
+    use sfcnet::frontends::pipeline::{describe, jobs, parse, run_job_streaming};
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let p = parse(&text, &path.display().to_string(), sets).map_err(|e| e.to_string())?;
     let jobs = jobs(&p).map_err(|e| e.to_string())?;
@@ -143,7 +149,7 @@ pub fn run_pipeline(path: &std::path::Path, sets: &[String], dry_run: bool, quie
     let mut failed = Vec::new();
     let mut written = 0;
     for j in &jobs {
-        match run_job(j) {
+        match run_job_streaming(j, streaming) {
             Ok(files) => written += files.len(),
             Err(e) => {
                 pb.suspend(|| eprintln!("{}: {e}", j.input.display()));

@@ -28,7 +28,7 @@ use sfcnet::io::{Format, WriteOptions, write_cloud};
     name = "sfcnet",
     version,
     about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.",
-    long_about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.\n\nEvery point gets a sharp/smooth label and a sharpness score; sharp points get a displacement that moves them onto their crease. Reads PLY, PCD, XYZ, OBJ, LAS/LAZ and E57; writes PLY, PCD, XYZ and LAS/LAZ, large coordinates exact.\n\nStart with:  sfcnet detect examples/data/part.ply -o part_features.ply"
+    long_about = "Find and consolidate the sharp features (creases and corners) of 3D point clouds.\n\nEvery point gets a sharp/smooth label and a sharpness score; sharp points get a displacement that moves them onto their crease. Reads PLY, PCD, XYZ, OBJ, LAS/LAZ and E57; writes PLY, PCD, XYZ, LAS/LAZ and E57, large coordinates exact.\n\nStart with:  sfcnet detect examples/data/part.ply -o part_features.ply"
 )]
 struct Cli {
     /// Print nothing but errors; no progress bars.
@@ -193,6 +193,16 @@ enum StreamArg {
     Off,
 }
 
+impl From<StreamArg> for sfcnet::frontends::ops::Streaming {
+    fn from(s: StreamArg) -> Self {
+        match s {
+            StreamArg::Auto => sfcnet::frontends::ops::Streaming::Auto,
+            StreamArg::On => sfcnet::frontends::ops::Streaming::On,
+            StreamArg::Off => sfcnet::frontends::ops::Streaming::Off,
+        }
+    }
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 enum FormatArg {
     Ply,
@@ -228,6 +238,11 @@ enum PipelineCommand {
         /// Validate and print the plan; run nothing.
         #[arg(long)]
         dry_run: bool,
+        /// A LAS/LAZ reader, the learned sharp features and a LAS/LAZ writer: read the file in
+        /// chunks, in memory bounded whatever its size, with the same output (auto: above 10
+        /// million points), as `sfcnet detect --stream` does.
+        #[arg(long, value_enum, default_value = "auto")]
+        stream: StreamArg,
     },
     /// Print the JSON Schema of the pipeline format (docs/pipeline.schema.json).
     Schema,
@@ -244,7 +259,8 @@ enum Command {
         /// Input cloud (.ply .pcd .xyz .txt .obj .las .laz .e57).
         input: PathBuf,
         /// Output cloud (.ply recommended; .pcd keeps an organised input's grid; .las/.laz keep
-        /// a LAS input's grid and fields, the results as extra bytes).
+        /// a LAS input's grid and fields, the results as extra bytes; .e57 one scan, the results
+        /// as fields of an `sfcnet` extension).
         #[arg(short, long)]
         output: PathBuf,
         #[command(flatten)]
@@ -375,17 +391,21 @@ fn run(cli: Cli) -> Result<(), String> {
             let streamable = in_fmt.or_else(|| Format::from_path(&input)) == Some(Format::Las)
                 && out_fmt.or_else(|| Format::from_path(&output)) == Some(Format::Las)
                 && consolidated.is_none()
+                && scan.is_none()
                 && matches!(detection.method, Method::Learned);
             let streamed = match stream {
                 StreamArg::Off => false,
                 StreamArg::On if !streamable => {
                     return Err(
-                        "--stream on needs LAS/LAZ input and output, --method learned and no --consolidated".into()
+                        "--stream on needs LAS/LAZ input and output, --method learned, no --consolidated and no --scan"
+                            .into(),
                     );
                 }
                 StreamArg::On => true,
+                // Without thinning a streamed detection would hold every sharp point.
                 StreamArg::Auto => {
                     streamable
+                        && detection.model.thin != Some(0)
                         && sfcnet::output::stream::streams_by_default(&input, in_fmt, &output, out_fmt)
                             .map_err(|e| e.to_string())?
                 }
@@ -452,7 +472,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 let (n, b) = (cloud.len() as u64, cloud.bounds());
                 (cloud, scans, n, b)
             };
-            let (lo, hi) = bounds.ok_or("empty cloud")?;
+            let (lo, hi) = bounds.ok_or_else(|| format!("{}: the file holds no point", input.display()))?;
             let o = cloud.origin();
             let show = |p: [f32; 3]| -> String {
                 let t: Vec<String> = (0..3).map(|a| sfcnet::geometry::cloud::format_coordinate(o[a], p[a])).collect();
@@ -513,8 +533,8 @@ fn run(cli: Cli) -> Result<(), String> {
         Command::Filters => filters::list(),
         Command::Filter(args) => filters::run_filter(args, cli.quiet),
         Command::Mlx(args) => filters::run_mlx(args, cli.quiet),
-        Command::Pipeline { command: PipelineCommand::Run { pipeline, sets, dry_run } } => {
-            filters::run_pipeline(&pipeline, &sets, dry_run, cli.quiet)
+        Command::Pipeline { command: PipelineCommand::Run { pipeline, sets, dry_run, stream } } => {
+            filters::run_pipeline(&pipeline, &sets, dry_run, stream.into(), cli.quiet)
         }
         Command::Pipeline { command: PipelineCommand::Schema } => {
             println!(

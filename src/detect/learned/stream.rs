@@ -214,7 +214,7 @@ impl StreamedDetector<'_> {
     /// [`LearnedDetector::detect_normalized`] gives these points when run on the whole cloud.
     ///
     /// # Errors
-    /// A non-finite point, or a backend failure.
+    /// A non-finite point (named by its index in the chunk), or a backend failure.
     pub fn detect_chunk(&self, chunk: &[[f32; 3]]) -> Result<Detection, LearnedError> {
         if chunk.is_empty() {
             return Ok(Detection { sharp: Vec::new(), score: Vec::new(), displacement: Vec::new() });
