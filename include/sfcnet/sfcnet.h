@@ -334,7 +334,9 @@ enum sfcnet_status sfcnet_detect(const struct sfcnet_params *params,
  Reads the cloud in the file `input` (PLY, PCD, XYZ, OBJ, LAS/LAZ or E57, by extension),
  detects with `params` and writes the annotated cloud to `output` (format by extension): the
  input's attributes, then `sharp`, `sharpness`, `dx`, `dy`, `dz`. Far coordinates stay exact
- and a LAS output keeps a LAS input's grid and fields, as `sfcnet detect` does.
+ and a LAS output keeps a LAS input's grid and fields, as `sfcnet detect` does; a LAS/LAZ
+ input of more than 10 million points is read in chunks, in bounded memory, with the same
+ output (learned method, LAS/LAZ output), as `sfcnet detect --stream auto` does.
  `sharp_count` (may be NULL) receives the number of sharp points.
 
  # Safety

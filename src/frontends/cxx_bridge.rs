@@ -166,8 +166,8 @@ mod bridge {
         fn sharp(self: &Handoff) -> &[u8];
 
         /// Reads the cloud in `input` (PLY, PCD, XYZ, OBJ, LAS/LAZ, E57), detects and writes the
-        /// annotated cloud to `output` (format by extension), as `sfcnet detect` does; returns the
-        /// number of sharp points.
+        /// annotated cloud to `output` (format by extension), as `sfcnet detect` does (a large
+        /// LAS/LAZ file streamed in bounded memory included); returns the number of sharp points.
         fn detect_file(input: &str, output: &str, config: &Config) -> Result<usize>;
 
         /// The library version.
