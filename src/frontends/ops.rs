@@ -994,12 +994,13 @@ fn las_write_options(a: &Args, path: &std::path::Path) -> Result<crate::io::LasW
         return Err("scale_x, scale_y and scale_z are set together (all 0 for the automatic grid)".into());
     }
     Ok(crate::io::LasWriteOptions {
-        compress: path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz")),
+        compress: false,
         minor_version: Some(a.int("minor_version")? as u8),
         scale: scale.iter().all(|&s| s > 0.0).then_some(scale),
         offset: None,
         classify_sharp: u8::try_from(classify).ok(),
-    })
+    }
+    .for_path(path))
 }
 
 /// Runs the chain `read` → `sharp_features` → `write_las` (each stage's resolved `values`) as

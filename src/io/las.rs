@@ -73,6 +73,14 @@ pub struct LasWriteOptions {
     pub classify_sharp: Option<u8>,
 }
 
+impl LasWriteOptions {
+    /// These options for a write to `path`: compressed when the extension is `.laz`.
+    pub fn for_path(self, path: &Path) -> LasWriteOptions {
+        let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
+        LasWriteOptions { compress: self.compress || laz, ..self }
+    }
+}
+
 fn malformed(path: &Path, at: impl Into<String>, reason: impl ToString) -> IoError {
     IoError::Malformed { path: path.to_path_buf(), at: at.into(), reason: reason.to_string() }
 }

@@ -239,9 +239,7 @@ pub fn write_cloud(
 ) -> Result<(), IoError> {
     let bytes = match resolve_format(path, format)? {
         Format::Las => {
-            let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-            let las = LasWriteOptions { compress: options.las.compress || laz, ..options.las };
-            return write_las(path, cloud, &las);
+            return write_las(path, cloud, &options.las.for_path(path));
         }
         Format::E57 => return write_e57(path, cloud),
         Format::Ply => {

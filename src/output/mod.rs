@@ -100,7 +100,7 @@ pub fn detect_file(
         && learned.thinning().is_some()
         && stream::streams_by_default(input, None, output, None)?
     {
-        let las = stream::las_options_for(output, &options.las);
+        let las = options.las.for_path(output);
         let r = stream::detect_las_streamed(input, output, learned, &las, stream::DEFAULT_CHUNK_POINTS, true)?;
         return Ok(r.sharp as usize);
     }

@@ -41,13 +41,6 @@ pub fn streams_by_default(
     Ok(las_point_count(input)? > STREAM_AUTO_POINTS)
 }
 
-/// The LAS options of a write to `path`: `options`, compressed when the extension is `.laz`
-/// (as [`crate::io::write_cloud`] does).
-pub fn las_options_for(path: &Path, options: &LasWriteOptions) -> LasWriteOptions {
-    let laz = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("laz"));
-    LasWriteOptions { compress: options.compress || laz, ..*options }
-}
-
 /// What [`detect_las_streamed`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct StreamReport {

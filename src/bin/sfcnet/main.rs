@@ -411,10 +411,7 @@ fn run(cli: Cli) -> Result<(), String> {
                 }
             };
             if streamed {
-                let las = sfcnet::output::stream::las_options_for(
-                    &output,
-                    &sfcnet::io::LasWriteOptions { classify_sharp, ..Default::default() },
-                );
+                let las = sfcnet::io::LasWriteOptions { classify_sharp, ..Default::default() }.for_path(&output);
                 let det = detection.learned()?;
                 let r =
                     sfcnet::output::stream::detect_las_streamed(&input, &output, &det, &las, chunk_points, cli.quiet)

@@ -371,16 +371,21 @@ pub fn infer_thinned(
         }
         out
     };
+    average_passes(&mut out, passes);
+    Ok(out)
+}
+
+/// Divides the sum of `passes` passes' logits and displacements by their number.
+pub(crate) fn average_passes(out: &mut RawOutput, passes: usize) {
     if passes > 1 {
         let inv = 1.0 / passes as f32;
         out.logits.iter_mut().for_each(|l| *l *= inv);
         out.displacement.iter_mut().for_each(|d| *d = d.map(|c| c * inv));
     }
-    Ok(out)
 }
 
 /// Adds pass `more`'s logits and displacements to `out`'s.
-fn add_pass(out: &mut RawOutput, more: &RawOutput) {
+pub(crate) fn add_pass(out: &mut RawOutput, more: &RawOutput) {
     for (a, b) in out.logits.iter_mut().zip(&more.logits) {
         *a += b;
     }

@@ -142,12 +142,7 @@ pub fn refine_labels(
         .filter(|((p, s), _)| is_target(p, **s, threshold, keep))
         .map(|((p, _), d)| [p[0] + d[0], p[1] + d[1], p[2] + d[2]])
         .collect();
-    let creases = Creases::new(targets, threshold, d_max, settings)?;
-    let out: Vec<Option<[f32; 3]>> =
-        points.par_iter().zip(score).zip(displacement).map(|((q, &s), own)| creases.decide(q, s, own)).collect();
-    let sharp = out.iter().map(Option::is_some).collect();
-    let displacement = out.into_iter().map(|o| o.unwrap_or([0.0; 3])).collect();
-    Ok(Refined { sharp, displacement })
+    Ok(Creases::new(targets, threshold, d_max, settings)?.decide_all(points, score, displacement))
 }
 
 /// Whether point `p` of probability `s` is a target: confidently sharp and among the points
@@ -201,6 +196,15 @@ impl Creases {
             .collect();
         creases.lines = Some((index, lines));
         Ok(creases)
+    }
+
+    /// [`Creases::decide`] for every point (equal lengths).
+    pub(crate) fn decide_all(&self, points: &[[f32; 3]], score: &[f32], displacement: &[[f32; 3]]) -> Refined {
+        let out: Vec<Option<[f32; 3]>> =
+            points.par_iter().zip(score).zip(displacement).map(|((q, &s), own)| self.decide(q, s, own)).collect();
+        let sharp = out.iter().map(Option::is_some).collect();
+        let displacement = out.into_iter().map(|o| o.unwrap_or([0.0; 3])).collect();
+        Refined { sharp, displacement }
     }
 
     /// Point `q`'s label and step onto its crease: `Some(step)` when sharp.

@@ -36,7 +36,7 @@ use std::collections::HashMap;
 use nalgebra::Matrix3;
 
 use super::graph::{VoxelPick, keep_limit, point_kept};
-use super::input::{PassModel, RawOutput, pass_rotation, rotate, subsample_input_of};
+use super::input::{PassModel, RawOutput, add_pass, average_passes, pass_rotation, rotate, subsample_input_of};
 use super::refine::{Creases, is_target};
 use super::{LearnedDetector, LearnedError, detection_of, sigmoid, training_d_max};
 use crate::detect::Detection;
@@ -183,31 +183,18 @@ impl StreamedDetector<'_> {
     /// The averaged output of the passes for `points`, summed in pass order as
     /// [`super::input::infer_thinned`] sums them.
     fn raw(&self, points: &[[f32; 3]]) -> Result<RawOutput, LearnedError> {
-        let mut logits = vec![0f32; points.len()];
-        let mut displacement = vec![[0f32; 3]; points.len()];
+        let mut out = RawOutput { logits: Vec::new(), displacement: Vec::new(), subsample: self.subsample, tiles: 0 };
         for (pass, m) in self.models.iter().enumerate() {
-            let (l, d) = m.answer(points)?;
+            let (logits, displacement) = m.answer(points)?;
+            let more = RawOutput { logits, displacement, subsample: m.subsample, tiles: m.tiles };
             if pass == 0 {
-                logits = l;
-                displacement = d;
-                continue;
-            }
-            for (a, b) in logits.iter_mut().zip(&l) {
-                *a += b;
-            }
-            for (a, b) in displacement.iter_mut().zip(&d) {
-                for c in 0..3 {
-                    a[c] += b[c];
-                }
+                out = RawOutput { subsample: self.subsample, ..more };
+            } else {
+                add_pass(&mut out, &more);
             }
         }
-        if self.models.len() > 1 {
-            let inv = 1.0 / self.models.len() as f32;
-            logits.iter_mut().for_each(|l| *l *= inv);
-            displacement.iter_mut().for_each(|d| *d = d.map(|c| c * inv));
-        }
-        let tiles = self.models.iter().map(|m| m.tiles).sum();
-        Ok(RawOutput { logits, displacement, subsample: self.subsample, tiles })
+        average_passes(&mut out, self.models.len());
+        Ok(out)
     }
 
     /// Labels, scores and displacements (normalised frame) of the next chunk: what
@@ -225,15 +212,9 @@ impl StreamedDetector<'_> {
         let raw = self.raw(chunk)?;
         let mut det = detection_of(&raw, self.det.threshold);
         if let Some(creases) = &self.creases {
-            use rayon::prelude::*;
-            let out: Vec<Option<[f32; 3]>> = chunk
-                .par_iter()
-                .zip(&det.score)
-                .zip(&raw.displacement)
-                .map(|((q, &s), own)| creases.decide(q, s, own))
-                .collect();
-            det.sharp = out.iter().map(Option::is_some).collect();
-            det.displacement = out.into_iter().map(|o| o.unwrap_or([0.0; 3])).collect();
+            let refined = creases.decide_all(chunk, &det.score, &raw.displacement);
+            det.sharp = refined.sharp;
+            det.displacement = refined.displacement;
         }
         Ok(det)
     }
