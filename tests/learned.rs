@@ -592,7 +592,7 @@ fn fine_tuning_starts_from_the_given_model() {
     // file's: a finer voxel is taken, a different width is not.
     let finer = tempfile::tempdir().unwrap();
     short_run_with(finer.path(), Some(1), false, &dev, |c| {
-        c.model.voxel = 0.045;
+        c.model.voxel = 0.025;
         c.model.k_query = 12;
         c.model.widths.channels = 8;
         c.model.widths.shape_features = false;
@@ -600,7 +600,7 @@ fn fine_tuning_starts_from_the_given_model() {
     })
     .unwrap();
     let (_, meta2) = file::load(&finer.path().join("m.sfm.ckpt/net.sfm"), &dev).unwrap();
-    assert_eq!((meta2.config.voxel, meta2.config.k_query), (0.045, 12));
+    assert_eq!((meta2.config.voxel, meta2.config.k_query), (0.025, 12));
     assert_eq!(meta2.config.widths, meta0.config.widths);
     // A model of the other backbone cannot start the run.
     let other = tempfile::tempdir().unwrap();

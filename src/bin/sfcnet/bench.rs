@@ -8,6 +8,7 @@ use sfcnet::geometry::neighbors::NeighborIndex;
 use sfcnet::geometry::shapes::{example_part, sample_union};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
 
+#[derive(Clone)]
 struct Row {
     what: String,
     n: usize,
@@ -29,7 +30,13 @@ fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
     (t[t.len() / 2], peak as f64 / (1024.0 * 1024.0))
 }
 
-pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>, quiet: bool) -> Result<(), String> {
+pub fn run(
+    max_points: usize,
+    repeat: usize,
+    vcm_bin: Option<std::path::PathBuf>,
+    compare: Option<std::path::PathBuf>,
+    quiet: bool,
+) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
     let pb = sfcnet::progress::bar((sizes.len() * 2 + 12) as u64, "bench", quiet);
@@ -39,6 +46,8 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     rows.extend(classic_rows(&clouds, &sizes, repeat, &pb));
     let (learned, learned_10k) = learned_rows(&clouds, &sizes, repeat, &pb)?;
     rows.extend(learned);
+    let compared = compare.map(|path| compare_rows(&path, &clouds, &sizes, repeat)).transpose()?;
+    rows.extend(compared.iter().flat_map(|(r, _)| r.iter().cloned()));
     rows.extend(edgeconv_rows(repeat));
     rows.extend(architecture_rows(&clouds[0], repeat)?);
     let vcm = vcm_bin.map(|bin| vcm_row(bin, &clouds[0], repeat)).transpose()?;
@@ -60,6 +69,12 @@ pub fn run(max_points: usize, repeat: usize, vcm_bin: Option<std::path::PathBuf>
     }
     if let (Some(l), Some(v)) = (learned_10k, vcm_10k) {
         println!("\nlearned / CGAL VCM at 10k points: {:.1} ms / {:.1} ms = {:.3}", l, v, l / v);
+    }
+    if let (Some((_, c)), Some(l)) = (&compared, learned_10k) {
+        println!("compared model / embedded model at 10k points: {c:.1} ms / {l:.1} ms = {:.3}", c / l);
+        if let Some(v) = vcm_10k {
+            println!("compared model / CGAL VCM at 10k points: {c:.1} ms / {v:.1} ms = {:.3}", c / v);
+        }
     }
     Ok(())
 }
@@ -197,6 +212,31 @@ fn learned_rows(
         extra_mib: m,
     });
     Ok((rows, learned_10k))
+}
+
+/// Another model file at the default call at every size, and its median at 10k points.
+fn compare_rows(
+    path: &std::path::Path,
+    clouds: &[Vec<[f32; 3]>],
+    sizes: &[usize],
+    repeat: usize,
+) -> Result<(Vec<Row>, f64), String> {
+    let dev = sfcnet::detect::learned::device("flex").map_err(|e| e.to_string())?;
+    let det = sfcnet::detect::learned::LearnedDetector::from_file(path, dev).map_err(|e| e.to_string())?;
+    let mut rows = Vec::new();
+    for (cloud, &n) in clouds.iter().zip(sizes) {
+        let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
+            sfcnet::detect::detect_cloud(cloud, &det).expect("bench compared model");
+        });
+        rows.push(Row {
+            what: format!("learned detector, {} (detect + consolidate)", path.display()),
+            n,
+            median_ms: t,
+            extra_mib: m,
+        });
+    }
+    let at_10k = rows.first().map_or(f64::NAN, |r| r.median_ms);
+    Ok((rows, at_10k))
 }
 
 /// CGAL VCM at 10k points (a separate process with text I/O).

@@ -357,6 +357,10 @@ enum Command {
         /// Also time CGAL's VCM through this harness (built from benches/cgal_vcm).
         #[arg(long)]
         vcm_bin: Option<PathBuf>,
+        /// Also time this model file at the default call beside the embedded model, at every
+        /// size, with the ratio of the two (a candidate model's cost in the same run).
+        #[arg(long)]
+        compare: Option<PathBuf>,
     },
 }
 
@@ -540,7 +544,9 @@ fn run(cli: Cli) -> Result<(), String> {
             );
             Ok(())
         }
-        Command::Bench { max_points, repeat, vcm_bin } => bench::run(max_points, repeat.max(1), vcm_bin, cli.quiet),
+        Command::Bench { max_points, repeat, vcm_bin, compare } => {
+            bench::run(max_points, repeat.max(1), vcm_bin, compare, cli.quiet)
+        }
     }
 }
 

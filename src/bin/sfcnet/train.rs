@@ -110,7 +110,7 @@ pub struct TrainArgs {
     /// docs/learned-design.md
     #[arg(long)]
     query_planes: Option<usize>,
-    /// Architecture: side of the canonical-density voxel (normalised units; default 0.045).
+    /// Architecture: side of the canonical-density voxel (normalised units; default 0.03).
     #[arg(long)]
     voxel: Option<f32>,
     /// Architecture: neighbours of the EdgeConv graph (default 16).

@@ -175,10 +175,12 @@ impl ModelConfig {
     }
 }
 
-/// Default canonical voxel side: about the point spacing of a 10k-point training cloud. Finer
-/// than the first models' 0.06, which placed creases less precisely at the band's border; 0.035
-/// gained nothing more and cost more (the ablation is in `docs/learned-design.md`).
-pub const DEFAULT_VOXEL: f32 = 0.045;
+/// Default canonical voxel side, finer than the point spacing of a 10k-point training cloud, so
+/// that the subsample keeps nearly every point of such a cloud and two creases 0.02–0.04 apart
+/// (a step, a groove, a chamfer band) stay apart. The earlier 0.045 merged them; 0.025 gains
+/// little more for more cost (the ablation is in `docs/learned-design.md`, "Resolution for
+/// close creases").
+pub const DEFAULT_VOXEL: f32 = 0.03;
 
 /// Most test-time passes [`LearnedDetector::with_passes`] accepts (more only costs time).
 pub const MAX_PASSES: usize = 16;

@@ -25,8 +25,8 @@
 //! depend on where `q` lies, and `q`'s offset enters only along the fixed directions of `W_p`'s
 //! columns, so the heads must work out from a fixed linear embedding how far `q` is from a
 //! crease whose direction the descriptors encode: a product of the two, which an MLP only
-//! approximates. The label band's border lies inside a voxel of the crease (d_max 0.03 against
-//! a voxel of 0.045), so this is where the classifier errs. With [`Widths::query_planes`]
+//! approximates. The label band's border lies within about a voxel of the crease (d_max 0.03,
+//! the voxel 0.03–0.045), so this is where the classifier errs. With [`Widths::query_planes`]
 //! `P > 0`, each subsample point also proposes `P` planes (normals `n_jk` and offsets `o_jk`)
 //! and `R = 4P` plane channels `C_j`, all linear in its descriptor, and the query layer adds
 //! `M max_j (C_j + U |n_j · (x_q − x_j) + o_j|)` before its normalisation: distances of `q` to
