@@ -137,7 +137,7 @@ pub const SHAPE_FEATURES: usize = 2 * FEATURES_PER_SCALE;
 /// (surface variation and planarity, O(1)).
 ///
 /// Why: the network's first layer sees positions only through linear functions of offsets and
-/// a max, which resolves a crease's opening angle poorly; the shipped model finds 40 % of the
+/// a max, which resolves a crease's opening angle poorly; an earlier model found 40 % of the
 /// points on 40–70° creases against 96 % on right angles (`benches/recall_by_curve.py`), while
 /// the covariance detector, blind to the labels, finds 69 %. A feature depends only on its own
 /// graph rows, so tiles (cut after the features are computed) get exact values.

@@ -177,9 +177,9 @@ impl ModelConfig {
 
 /// Default canonical voxel side, finer than the point spacing of a 10k-point training cloud, so
 /// that the subsample keeps nearly every point of such a cloud and two creases 0.02–0.04 apart
-/// (a step, a groove, a chamfer band) stay apart. The earlier 0.045 merged them; 0.025 gains
-/// little more for more cost (the ablation is in `docs/learned-design.md`, "Resolution for
-/// close creases").
+/// (a step, a groove, a chamfer band) are better separated than at the earlier 0.045; 0.025 is
+/// better only on the real ABC models and worse on the generated parts (the ablation is in
+/// `docs/learned-design.md`, "Resolution for close creases").
 pub const DEFAULT_VOXEL: f32 = 0.03;
 
 /// Most test-time passes [`LearnedDetector::with_passes`] accepts (more only costs time).
@@ -190,8 +190,8 @@ pub const MAX_PASSES: usize = 16;
 ///
 /// Three: each pass after the first (a turned view on a shifted voxel grid) raises test F1, by
 /// about one point for the second and 0.4 for the third (docs/results.md, Table 2), which
-/// takes the shipped model over F1 0.90 at the default call (90.20 on the test split, 90.21
-/// on validation). The passes of a cloud of moderate size run side by side
+/// took the model shipped 2026-12-17 over F1 0.90 at the default call (90.20 on the test
+/// split, 90.21 on validation). The passes of a cloud of moderate size run side by side
 /// ([`input::PARALLEL_PASSES_MAX_POINTS`]). It was two until the host inference pass ([`host`])
 /// and the Morton-ordered subsample made a pass cheaper: three now take about 1.2× what two
 /// took before, and four 0.78× what four did (docs/results.md, benchmark). `with_passes(1)` is the plain network.
