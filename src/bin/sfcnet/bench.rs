@@ -8,7 +8,6 @@ use sfcnet::geometry::neighbors::NeighborIndex;
 use sfcnet::geometry::shapes::{example_part, sample_union};
 use sfcnet::io::{Format, WriteOptions, read_cloud, write_cloud};
 
-#[derive(Clone)]
 struct Row {
     what: String,
     n: usize,
@@ -39,15 +38,23 @@ pub fn run(
 ) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
-    let pb = sfcnet::progress::bar((sizes.len() * 2 + 12) as u64, "bench", quiet);
+    let pb = sfcnet::progress::bar((sizes.len() * (2 + usize::from(compare.is_some())) + 12) as u64, "bench", quiet);
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
     let mut rows = io_rows(clouds.last().cloned().unwrap_or_default(), largest, repeat, &pb)?;
     rows.extend(classic_rows(&clouds, &sizes, repeat, &pb));
     let (learned, learned_10k) = learned_rows(&clouds, &sizes, repeat, &pb)?;
     rows.extend(learned);
-    let compared = compare.map(|path| compare_rows(&path, &clouds, &sizes, repeat)).transpose()?;
-    rows.extend(compared.iter().flat_map(|(r, _)| r.iter().cloned()));
+    let compared = match compare {
+        Some(path) => {
+            let dev = sfcnet::detect::learned::device("flex").map_err(|e| e.to_string())?;
+            let det = sfcnet::detect::learned::LearnedDetector::from_file(&path, dev).map_err(|e| e.to_string())?;
+            let (r, at_10k) = default_call_rows(&det, &path.display().to_string(), &clouds, &sizes, repeat, &pb);
+            rows.extend(r);
+            at_10k
+        }
+        None => None,
+    };
     rows.extend(edgeconv_rows(repeat));
     rows.extend(architecture_rows(&clouds[0], repeat)?);
     let vcm = vcm_bin.map(|bin| vcm_row(bin, &clouds[0], repeat)).transpose()?;
@@ -70,7 +77,7 @@ pub fn run(
     if let (Some(l), Some(v)) = (learned_10k, vcm_10k) {
         println!("\nlearned / CGAL VCM at 10k points: {:.1} ms / {:.1} ms = {:.3}", l, v, l / v);
     }
-    if let (Some((_, c)), Some(l)) = (&compared, learned_10k) {
+    if let (Some(c), Some(l)) = (compared, learned_10k) {
         println!("compared model / embedded model at 10k points: {c:.1} ms / {l:.1} ms = {:.3}", c / l);
         if let Some(v) = vcm_10k {
             println!("compared model / CGAL VCM at 10k points: {c:.1} ms / {v:.1} ms = {:.3}", c / v);
@@ -147,25 +154,7 @@ fn learned_rows(
     repeat: usize,
     pb: &indicatif::ProgressBar,
 ) -> Result<(Vec<Row>, Option<f64>), String> {
-    let mut rows = Vec::new();
-    let learned = learned_detector()?;
-    let mut learned_10k = None;
-    for (cloud, &n) in clouds.iter().zip(sizes) {
-        let r = if n >= 1_000_000 { repeat.min(3) } else { repeat };
-        let (t, m) = time(r, || {
-            sfcnet::detect::detect_cloud(cloud, &learned).expect("bench learned");
-        });
-        if n == 10_000 {
-            learned_10k = Some(t);
-        }
-        rows.push(Row {
-            what: "learned detector, embedded model (detect + consolidate)".into(),
-            n,
-            median_ms: t,
-            extra_mib: m,
-        });
-        pb.inc(1);
-    }
+    let (mut rows, learned_10k) = default_call_rows(&learned_detector()?, "embedded model", clouds, sizes, repeat, pb);
     // Thinning (the default) against every voxel on the largest cloud, which it subsamples.
     if let (Some(cloud), Some(&n)) = (clouds.last(), sizes.last()) {
         let full = learned_detector()?.with_thinning(None).map_err(|e| e.to_string())?;
@@ -214,29 +203,34 @@ fn learned_rows(
     Ok((rows, learned_10k))
 }
 
-/// Another model file at the default call at every size, and its median at 10k points.
-fn compare_rows(
-    path: &std::path::Path,
+/// A learned detector at the default call (detect + consolidate) at every size, and its median
+/// at 10k points.
+fn default_call_rows(
+    det: &sfcnet::detect::learned::LearnedDetector,
+    name: &str,
     clouds: &[Vec<[f32; 3]>],
     sizes: &[usize],
     repeat: usize,
-) -> Result<(Vec<Row>, f64), String> {
-    let dev = sfcnet::detect::learned::device("flex").map_err(|e| e.to_string())?;
-    let det = sfcnet::detect::learned::LearnedDetector::from_file(path, dev).map_err(|e| e.to_string())?;
+    pb: &indicatif::ProgressBar,
+) -> (Vec<Row>, Option<f64>) {
     let mut rows = Vec::new();
+    let mut at_10k = None;
     for (cloud, &n) in clouds.iter().zip(sizes) {
         let (t, m) = time(if n >= 1_000_000 { repeat.min(3) } else { repeat }, || {
-            sfcnet::detect::detect_cloud(cloud, &det).expect("bench compared model");
+            sfcnet::detect::detect_cloud(cloud, det).expect("bench learned");
         });
+        if n == 10_000 {
+            at_10k = Some(t);
+        }
         rows.push(Row {
-            what: format!("learned detector, {} (detect + consolidate)", path.display()),
+            what: format!("learned detector, {name} (detect + consolidate)"),
             n,
             median_ms: t,
             extra_mib: m,
         });
+        pb.inc(1);
     }
-    let at_10k = rows.first().map_or(f64::NAN, |r| r.median_ms);
-    Ok((rows, at_10k))
+    (rows, at_10k)
 }
 
 /// CGAL VCM at 10k points (a separate process with text I/O).
