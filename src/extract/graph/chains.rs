@@ -183,20 +183,131 @@ pub(crate) fn chains(points: &[[f32; 3]], index: &NeighborIndex, len: &Lengths) 
         groups.entry(uf.find(i)).or_default().push(i);
     }
     let mut out = Vec::new();
+    let mut open = Vec::new();
     for (_, members) in groups {
-        if members.len() < len.min_points {
+        if members.len() < BRIDGE_MIN_POINTS {
             continue;
         }
         let dirs = |i: usize| local[i].as_ref().map(|l| l.dir).unwrap_or_default();
         let Some(chain) = order_chain(&members, &pts, &adj, &dirs) else { continue };
         if chain.closed {
-            out.push(chain);
+            if chain.idx.len() >= len.min_points {
+                out.push(chain);
+            }
         } else {
-            out.extend(cut_at_turns(chain, &pts, len).into_iter().filter(|c| c.idx.len() >= len.min_points));
+            open.extend(cut_at_turns(chain, &pts, len).into_iter().filter(|c| c.idx.len() >= BRIDGE_MIN_POINTS));
         }
     }
+    out.extend(bridge_gaps(open, &pts, len).into_iter().filter(|c| c.idx.len() >= len.min_points));
     out
 }
+
+/// Largest gap, in link radii, between the facing ends of two chains that [`bridge_gaps`]
+/// joins into one chain.
+pub const BRIDGE_RADII: f64 = 2.0;
+/// Largest angle between a chain end's outward direction and the gap to the other end.
+pub const BRIDGE_DEG: f64 = 25.0;
+/// Fewest points of a chain piece that may be bridged (shorter pieces are noise).
+pub const BRIDGE_MIN_POINTS: usize = 3;
+
+/// A chain end: its last point and its outward direction (principal axis of the chain's points
+/// within one link radius of it, pointing away from their centroid).
+fn end_ray(c: &Chain, pts: &[V3], side: usize, radius: f64) -> Option<(V3, V3)> {
+    let e = pts[if side == 0 { c.idx[0] } else { c.idx[c.idx.len() - 1] }];
+    let near: Vec<V3> = c.idx.iter().map(|&i| pts[i]).filter(|p| (p - e).norm() <= radius).collect();
+    if near.len() < 2 {
+        return None;
+    }
+    let (mean, cov) = scatter(&near);
+    let ev = cov.symmetric_eigen();
+    let k = ev.eigenvalues.imax();
+    let d: V3 = ev.eigenvectors.column(k).into_owned();
+    let out = e - mean;
+    let d = if d.dot(&out) < 0.0 { -d } else { d };
+    Some((e, d.try_normalize(1e-12)?))
+}
+
+/// The two chains joined at their ends `sa` of `a` and `sb` of `b` (0 start, 1 end), ordered
+/// from `a`'s free end to `b`'s, the parameters in proportion to length along both and the gap.
+fn joined_chain(a: &Chain, sa: usize, b: &Chain, sb: usize, pts: &[V3]) -> Chain {
+    let oriented = |c: &Chain, flip: bool| -> (Vec<usize>, Vec<f64>) {
+        let q: Vec<V3> = c.idx.iter().map(|&i| pts[i]).collect();
+        let l = chain_length(&q);
+        if flip {
+            (c.idx.iter().rev().copied().collect(), c.param.iter().rev().map(|t| (1.0 - t) * l).collect())
+        } else {
+            (c.idx.clone(), c.param.iter().map(|t| t * l).collect())
+        }
+    };
+    let (ia, ga) = oriented(a, sa == 0);
+    let (ib, gb) = oriented(b, sb == 1);
+    let gap = (pts[ib[0]] - pts[ia[ia.len() - 1]]).norm();
+    let off = ga.last().copied().unwrap_or(0.0) + gap;
+    let mut idx = ia;
+    idx.extend(ib);
+    let mut g = ga;
+    g.extend(gb.iter().map(|t| t + off));
+    let total = g.last().copied().unwrap_or(0.0).max(1e-300);
+    Chain { idx, param: g.iter().map(|t| t / total).collect(), closed: false }
+}
+
+/// Joins open chains whose ends face each other across a gap of at most [`BRIDGE_RADII`] link
+/// radii, each end's direction within [`BRIDGE_DEG`] of the gap: a detector leaves gaps along
+/// a crease (points it missed, consolidated points that clump), and a crease fitted in pieces
+/// is cut at the gaps instead of at its own joins. Closest pair first; a chain never joins
+/// itself (a loop is the merging step's to close). A corner hidden in a gap is cut again by
+/// the fitting, which sees both sides of it.
+fn bridge_gaps(mut chains: Vec<Chain>, pts: &[V3], len: &Lengths) -> Vec<Chain> {
+    let reach = BRIDGE_RADII * len.radius;
+    let cos = BRIDGE_DEG.to_radians().cos();
+    loop {
+        let rays: Vec<[Option<(V3, V3)>; 2]> =
+            chains.iter().map(|c| [end_ray(c, pts, 0, len.radius), end_ray(c, pts, 1, len.radius)]).collect();
+        let mut best: Option<(f64, usize, usize, usize, usize)> = None;
+        for a in 0..chains.len() {
+            for b in a + 1..chains.len() {
+                for sa in 0..2 {
+                    for sb in 0..2 {
+                        let (Some((pa, da)), Some((pb, db))) = (rays[a][sa], rays[b][sb]) else { continue };
+                        let w = pb - pa;
+                        let g = w.norm();
+                        if g > reach {
+                            continue;
+                        }
+                        let ok =
+                            (w.dot(&da) >= cos * g && -w.dot(&db) >= cos * g) || (g <= len.tau && -da.dot(&db) >= cos);
+                        if ok && best.is_none_or(|x| g < x.0) {
+                            best = Some((g, a, sa, b, sb));
+                        }
+                    }
+                }
+            }
+        }
+        let Some((_, a, sa, b, sb)) = best else { break };
+        let j = joined_chain(&chains[a], sa, &chains[b], sb, pts);
+        chains.swap_remove(b);
+        chains[a] = j;
+    }
+    // A chain whose own ends face each other across such a gap is a loop.
+    for c in chains.iter_mut().filter(|c| c.idx.len() >= MIN_LOOP_POINTS) {
+        let (Some((pa, da)), Some((pb, db))) = (end_ray(c, pts, 0, len.radius), end_ray(c, pts, 1, len.radius)) else {
+            continue;
+        };
+        let w = pa - pb;
+        let g = w.norm();
+        if g <= reach && w.dot(&db) >= cos * g && -w.dot(&da) >= cos * g {
+            let q: Vec<V3> = c.idx.iter().map(|&i| pts[i]).collect();
+            let l = chain_length(&q);
+            let total = (l + g).max(1e-300);
+            c.param.iter_mut().for_each(|t| *t = *t * l / total);
+            c.closed = true;
+        }
+    }
+    chains
+}
+
+/// Fewest points of a loop.
+const MIN_LOOP_POINTS: usize = 12;
 
 fn scatter(q: &[V3]) -> (V3, nalgebra::Matrix3<f64>) {
     let mean = q.iter().sum::<V3>() / q.len().max(1) as f64;
@@ -272,7 +383,8 @@ fn order_chain(members: &[usize], pts: &[V3], adj: &[Vec<(usize, f64)>], dirs: &
     let a = farthest(members, &dist);
     dijkstra(a, adj, &mut dist);
     let b = farthest(members, &dist);
-    let closed = two_sided(a, pts, adj, &dirs(a)) && two_sided(b, pts, adj, &dirs(b)) && members.len() >= 12;
+    let closed =
+        two_sided(a, pts, adj, &dirs(a)) && two_sided(b, pts, adj, &dirs(b)) && members.len() >= MIN_LOOP_POINTS;
     if closed {
         let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
         let (c, x, y, _) = crate::extract::graph::fit::principal(&q);

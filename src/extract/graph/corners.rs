@@ -4,7 +4,6 @@
 
 use nalgebra::{Matrix3, Rotation3, Unit};
 
-use super::chains::UnionFind;
 use super::fit::{Fit, bspline_with_ends, fit_best, fit_with, param_count};
 use crate::geometry::curves::SharpCurve;
 use crate::geometry::curves::{CircleArc, EllipseArc, Segment, V3};
@@ -189,96 +188,88 @@ pub(crate) fn meeting_point(ends: &[(V3, V3)], mu: f64) -> V3 {
 /// Weight of the ends themselves in [`meeting_point`].
 const MU: f64 = 0.02;
 
-/// Corners where two or more crease ends meet within `reach`, the meeting point no farther than
-/// `reach` from each of its ends (ends that would be are left open).
+/// Whether the crease end `(e, d)` can end at the corner `x`: within `reach` of it, or pointing
+/// at it from within twice that (an acute corner's junction zone is long), and not past it by
+/// more than [`RAY_MISS`] of the radius (an end runs towards its corner, never away from it).
+fn reaches(end: &(V3, V3), x: &V3, reach: f64) -> bool {
+    let (e, d) = end;
+    let w = x - e;
+    let along = w.dot(d);
+    let side = (w - d * along).norm();
+    let aimed = w.norm() <= 2.0 * reach && along > 0.0 && side <= RAY_MISS * reach;
+    let near = w.norm() <= RAY_MISS * reach || (w.norm() <= reach && side <= RAY_MISS * reach);
+    along >= -RAY_MISS * reach && (near || aimed)
+}
+
+/// Corners where two or more crease ends meet, agglomerated best pair first: two ends of
+/// different curves pair when the meeting point of their rays is one both [`reaches`], ranked
+/// by how far that point is from the farther end; two groups join only when every end of both
+/// reaches the meeting point of all, and no curve comes twice. Proximity alone would chain the
+/// two corners of a short edge (a chamfer between two long edges) into one, since all four ends
+/// are within the corner radius; the rays keep them apart, because each of the short edge's
+/// ends points away from the other corner.
 pub(crate) fn cluster_corners(pieces: &[Piece], reach: f64) -> Vec<Node> {
     let ends: Vec<(usize, usize)> =
         (0..pieces.len()).filter(|&c| is_open(&pieces[c].fit.curve)).flat_map(|c| [(c, 0), (c, 1)]).collect();
     let geo: Vec<(V3, V3)> = ends.iter().map(|&(c, s)| end_of(&pieces[c].fit.curve, s)).collect();
-    let mut uf = UnionFind::new(ends.len());
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
     for i in 0..ends.len() {
         for j in i + 1..ends.len() {
-            if ends[i].0 != ends[j].0 && meet(&geo[i], &geo[j], reach) {
-                uf.union(i, j);
+            if ends[i].0 == ends[j].0 || (geo[i].0 - geo[j].0).norm() > 2.0 * reach {
+                continue;
+            }
+            let x = meeting_point(&[geo[i], geo[j]], MU);
+            if reaches(&geo[i], &x, reach) && reaches(&geo[j], &x, reach) {
+                pairs.push(((x - geo[i].0).norm().max((x - geo[j].0).norm()), i, j));
             }
         }
     }
-    let mut groups: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for i in 0..ends.len() {
-        groups.entry(uf.find(i)).or_default().push(i);
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut group: Vec<usize> = (0..ends.len()).collect();
+    let mut members: Vec<Vec<usize>> = (0..ends.len()).map(|i| vec![i]).collect();
+    for (_, i, j) in pairs {
+        let (gi, gj) = (group[i], group[j]);
+        if gi == gj {
+            continue;
+        }
+        let merged: Vec<usize> = members[gi].iter().chain(&members[gj]).copied().collect();
+        let mut curves: Vec<usize> = merged.iter().map(|&k| ends[k].0).collect();
+        curves.sort_unstable();
+        if curves.windows(2).any(|w| w[0] == w[1]) {
+            continue;
+        }
+        let x = meeting_point(&merged.iter().map(|&k| geo[k]).collect::<Vec<_>>(), MU);
+        if !merged.iter().all(|&k| reaches(&geo[k], &x, reach)) {
+            continue;
+        }
+        for &k in &members[gj] {
+            group[k] = gi;
+        }
+        members[gj].clear();
+        members[gi] = merged;
     }
     let mut nodes = Vec::new();
-    for (_, mut g) in groups {
-        // One end per curve: a curve that reaches a corner with both ends keeps the nearer.
-        let centre = g_mean(&g, &geo);
-        g.sort_by(|&a, &b| (geo[a].0 - centre).norm().total_cmp(&(geo[b].0 - centre).norm()).then(a.cmp(&b)));
-        let mut seen = std::collections::HashSet::new();
-        g.retain(|&i| seen.insert(ends[i].0));
-        // Drop the farthest end until every end is within reach of the meeting point.
-        while g.len() >= 2 {
-            let x = meeting_point(&g.iter().map(|&i| geo[i]).collect::<Vec<_>>(), MU);
-            // How far each end misses: within reach of the point, or pointing at it from
-            // farther (an acute corner's junction zone is long).
-            let miss = |i: usize| {
-                let (e, d) = geo[i];
-                let w = x - e;
-                let along = w.dot(&d);
-                let aimed = w.norm() <= 2.0 * reach && along > 0.0 && (w - d * along).norm() <= RAY_MISS * reach;
-                if w.norm() <= reach || aimed { 0.0 } else { w.norm() }
-            };
-            let (far, d) =
-                g.iter().enumerate().map(|(k, &i)| (k, miss(i))).fold((0, -1.0), |a, b| if b.1 > a.1 { b } else { a });
-            if d <= 0.0 {
-                // Two creases continuing each other (a line running into an arc): the join is
-                // where they touch, which the fits fix far better than the ends do.
-                let x = match g[..] {
-                    [i, j] if geo[i].1.dot(&geo[j].1) < -CONTINUE_DEG.to_radians().cos() => {
-                        super::fit::tangent_point(&pieces[ends[i].0].fit.curve, &pieces[ends[j].0].fit.curve, x)
-                            .filter(|t| (t - x).norm() <= reach)
-                            .unwrap_or(x)
-                    }
-                    _ => x,
-                };
-                nodes.push(Node { position: x, ends: g.iter().map(|&i| ends[i]).collect(), through: Vec::new() });
-                break;
+    for mut g in members.into_iter().filter(|g| g.len() >= 2) {
+        g.sort_unstable();
+        let x = meeting_point(&g.iter().map(|&i| geo[i]).collect::<Vec<_>>(), MU);
+        // Two creases continuing each other (a line running into an arc): the join is where
+        // they touch, which the fits fix far better than the ends do.
+        let x = match g[..] {
+            [i, j] if geo[i].1.dot(&geo[j].1) < -CONTINUE_DEG.to_radians().cos() => {
+                super::fit::tangent_point(&pieces[ends[i].0].fit.curve, &pieces[ends[j].0].fit.curve, x)
+                    .filter(|t| (t - x).norm() <= reach)
+                    .unwrap_or(x)
             }
-            g.remove(far);
-        }
+            _ => x,
+        };
+        nodes.push(Node { position: x, ends: g.iter().map(|&i| ends[i]).collect(), through: Vec::new() });
     }
     nodes
 }
 
-/// How close (relative to the corner radius) two end rays must pass, and an end's ray the
-/// corner, for ends beyond the corner radius to meet there.
+/// How close (relative to the corner radius) an end's ray must pass a corner for the end to
+/// reach it, and how far past it the end may stop.
 pub const RAY_MISS: f64 = 0.25;
-
-/// Whether two crease ends meet at one corner: within the corner radius of each other, or within
-/// twice that with their outward rays passing within [`RAY_MISS`] of the radius of each other no
-/// farther than twice the radius ahead of both ends.
-fn meet(a: &(V3, V3), b: &(V3, V3), reach: f64) -> bool {
-    let ((pa, da), (pb, db)) = (a, b);
-    let apart = (pa - pb).norm();
-    if apart <= reach {
-        return true;
-    }
-    if apart > 2.0 * reach {
-        return false;
-    }
-    // Closest points of the lines pa + s·da and pb + t·db.
-    let w = pa - pb;
-    let (bb, d, e) = (da.dot(db), da.dot(&w), db.dot(&w));
-    let den = 1.0 - bb * bb;
-    if den < 1e-6 {
-        return false;
-    }
-    let (s, t) = ((bb * e - d) / den, (e - bb * d) / den);
-    let gap = (pa + da * s - (pb + db * t)).norm();
-    s >= 0.0 && t >= 0.0 && s <= 2.0 * reach && t <= 2.0 * reach && gap <= RAY_MISS * reach
-}
-
-fn g_mean(g: &[usize], geo: &[(V3, V3)]) -> V3 {
-    g.iter().map(|&i| geo[i].0).sum::<V3>() / g.len().max(1) as f64
-}
 
 /// Drops pieces shorter than `reach` whose two ends are within `reach` of other pieces' ends
 /// on both sides: the debris of a junction zone, not a crease.

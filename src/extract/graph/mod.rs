@@ -224,7 +224,7 @@ pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> 
     for c in chains::chains(points, &index, &len) {
         let q: Vec<V3> = c.idx.iter().map(|&i| pts[i]).collect();
         if c.closed {
-            pieces.extend(fit::fit_best(&q, &c.param, true, sigma).map(|fit| Piece { fit, members: c.idx }));
+            pieces.extend(fit_loop(&q, &c, sigma, len.min_points));
             continue;
         }
         for (lo, hi, fit) in fit::segment_chain(&q, &c.param, sigma, len.min_points) {
@@ -237,6 +237,47 @@ pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> 
     corners::attach_aimed(&pieces, &mut nodes, reach);
     corners::t_junctions(&mut pieces, &mut nodes, &pts, reach, sigma);
     assemble(pieces, &nodes, &pts, len.tau, radius, reach)
+}
+
+/// A loop's pieces: one closed curve (a hole's rim), or the loop cut into segments and arcs (a
+/// rounded pocket), whichever the criterion prefers. The loop is opened twice: first where its
+/// order starts, then again in the middle of the longest piece that cut gave, so that the seam
+/// lies inside a long curve and not at a short one (whose halves the neighbouring pieces would
+/// swallow); the two pieces either side of that seam are one curve when one fit is cheaper.
+fn fit_loop(q: &[V3], c: &chains::Chain, sigma: f64, min_points: usize) -> Vec<Piece> {
+    let n = q.len();
+    let closed =
+        fit::fit_best(q, &c.param, true, sigma).map(|fit| (fit.cost, vec![Piece { fit, members: c.idx.clone() }]));
+    let open_at = |roll: usize| -> Vec<(Vec<usize>, fit::Fit)> {
+        let idx: Vec<usize> = (0..n).map(|k| (k + roll) % n).collect();
+        let rq: Vec<V3> = idx.iter().map(|&k| q[k]).collect();
+        let par = corners::chord_params(&(0..n).collect::<Vec<_>>(), &rq);
+        fit::segment_chain(&rq, &par, sigma, min_points)
+            .into_iter()
+            .map(|(lo, hi, f)| (idx[lo..hi].to_vec(), f))
+            .collect()
+    };
+    let first = open_at(0);
+    let Some(longest) = first.iter().max_by_key(|p| p.0.len()) else { return closed.map(|b| b.1).unwrap_or_default() };
+    let mut cut = open_at(longest.0[longest.0.len() / 2]);
+    if cut.len() >= 2 {
+        let (head, tail) = (&cut[0], &cut[cut.len() - 1]);
+        let members: Vec<usize> = tail.0.iter().chain(&head.0).copied().collect();
+        let jq: Vec<V3> = members.iter().map(|&k| q[k]).collect();
+        let par = corners::chord_params(&(0..jq.len()).collect::<Vec<_>>(), &jq);
+        if let Some(f) = fit::fit_with(&jq, &par, false, sigma, false)
+            && f.cost < head.1.cost + tail.1.cost
+        {
+            cut.pop();
+            cut[0] = (members, f);
+        }
+    }
+    let total: f64 = cut.iter().map(|p| p.1.cost).sum();
+    let open = cut.into_iter().map(|(m, fit)| Piece { fit, members: m.iter().map(|&k| c.idx[k]).collect() }).collect();
+    match closed {
+        Some((cost, pieces)) if cost <= total => pieces,
+        _ => open,
+    }
 }
 
 /// Snaps the ends, gathers the leftover points, and writes the graph.
@@ -608,22 +649,103 @@ mod tests {
     /// Points along the twelve edges of the box [-0.5, 0.5]³, every `step`, jittered by
     /// `amp` across the edge.
     fn box_edges(step: f64, amp: f64) -> Vec<[f32; 3]> {
+        cuboid_edges([0.5; 3], step, amp, 0.0)
+    }
+
+    /// Points along the twelve edges of the box [-h, h] (per axis), every `step`, jittered by
+    /// `amp` across the edge; the first edge along x has no points within `gap / 2` of its
+    /// middle.
+    fn cuboid_edges(h: [f64; 3], step: f64, amp: f64, gap: f64) -> Vec<[f32; 3]> {
         use rand::{RngExt, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         let mut out = Vec::new();
-        let n = (1.0 / step) as usize;
         for axis in 0..3 {
-            for (sa, sb) in [(-0.5, -0.5), (-0.5, 0.5), (0.5, -0.5), (0.5, 0.5)] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let n = (2.0 * h[axis] / step).round() as usize;
+            for (e, (sa, sb)) in [(-h[u], -h[v]), (-h[u], h[v]), (h[u], -h[v]), (h[u], h[v])].into_iter().enumerate() {
                 for k in 0..=n {
                     let mut p = [0.0f64; 3];
-                    p[axis] = -0.5 + k as f64 * step;
-                    p[(axis + 1) % 3] = sa + amp * rng.random_range(-1.0..1.0);
-                    p[(axis + 2) % 3] = sb + amp * rng.random_range(-1.0..1.0);
+                    p[axis] = -h[axis] + k as f64 * step;
+                    if axis == 0 && e == 0 && p[0].abs() < gap / 2.0 {
+                        continue;
+                    }
+                    p[u] = sa + amp * rng.random_range(-1.0..1.0);
+                    p[v] = sb + amp * rng.random_range(-1.0..1.0);
                     out.push(p.map(|c| c as f32));
                 }
             }
         }
         out
+    }
+
+    #[test]
+    fn a_crease_with_a_gap_is_one_curve() {
+        // A gap of 0.08 on one edge, wider than the link radius (0.05 here) and narrower than
+        // the bridge (two link radii): twelve segments, the gapped edge whole.
+        let pts = cuboid_edges([0.5; 3], 0.01, 0.002, 0.08);
+        let g = crease_graph(&pts, 0.02, &GraphParams::default());
+        assert!((g.link_radius - 0.05).abs() < 1e-9, "{}", g.link_radius);
+        assert_eq!(g.curves.len(), 12, "{:?}", g.curves.iter().map(|c| c.kind()).collect::<Vec<_>>());
+        let whole = g.curves.iter().any(|c| {
+            let (a, b) = (c.curve.curve().point(0.0), c.curve.curve().point(1.0));
+            (a.y + 0.5).abs() < 0.01 && (a.z + 0.5).abs() < 0.01 && (a.x - b.x).abs() > 0.95
+        });
+        assert!(whole, "the edge along x at y = z = -0.5 is not one curve");
+        assert_eq!(g.corners.len(), 8);
+    }
+
+    #[test]
+    fn a_rounded_square_with_gaps_in_its_arcs_gives_its_lines_and_arcs() {
+        // Four sides 1 long joined by quarter circles of radius 0.25, every 0.01, each arc
+        // missing its middle 0.08 (a detector's gap, wider than the link radius): the chains
+        // bridge the gaps, so each arc is fitted whole, between its two sides.
+        let (r, half) = (0.25, 0.5);
+        let mut pts = Vec::new();
+        for side in 0..4 {
+            let rot = |x: f64, y: f64| {
+                let a = side as f64 * std::f64::consts::FRAC_PI_2;
+                [(x * a.cos() - y * a.sin()) as f32, (x * a.sin() + y * a.cos()) as f32, 0.0]
+            };
+            for k in 0..=100 {
+                pts.push(rot(-half + k as f64 * 0.01, -half - r));
+            }
+            let c = (half, -half);
+            let n = (r * std::f64::consts::FRAC_PI_2 / 0.01).round() as usize;
+            for k in 1..n {
+                let t = -std::f64::consts::FRAC_PI_2 + k as f64 / n as f64 * std::f64::consts::FRAC_PI_2;
+                if (t + std::f64::consts::FRAC_PI_4).abs() * r < 0.03 {
+                    continue;
+                }
+                pts.push(rot(c.0 + r * t.cos(), c.1 + r * t.sin()));
+            }
+        }
+        let g = crease_graph(&pts, 0.01, &GraphParams::default());
+        assert!(g.link_radius < 0.06 - 1e-9, "{}", g.link_radius);
+        let kinds: Vec<CurveKind> = g.curves.iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds.iter().filter(|k| **k == CurveKind::Segment).count(), 4, "{kinds:?}");
+        assert_eq!(kinds.iter().filter(|k| **k == CurveKind::Arc).count(), 4, "{kinds:?}");
+        for c in &g.curves {
+            if let SharpCurve::Circle(a) = &c.curve {
+                assert!((a.radius - r).abs() < 0.015, "radius {}", a.radius);
+                assert!((a.sweep - std::f64::consts::FRAC_PI_2).abs() < 0.1, "sweep {}", a.sweep);
+            }
+        }
+    }
+
+    #[test]
+    fn the_corners_of_a_thin_plate_stay_apart() {
+        // A plate 0.1 thick: its short edges are as long as the corner radius (0.1), so the
+        // ends of a top and a bottom edge at one corner are within it of each other; they
+        // must still end at two corners, the top one and the bottom one.
+        let pts = cuboid_edges([0.5, 0.5, 0.05], 0.01, 0.002, 0.0);
+        let g = crease_graph(&pts, 0.02, &GraphParams::default());
+        assert!((g.corner_radius - 0.1).abs() < 1e-9, "{}", g.corner_radius);
+        assert_eq!(g.corners.len(), 8, "{:?}", g.corners.iter().map(|c| c.position).collect::<Vec<_>>());
+        for c in &g.corners {
+            let [x, y, z] = c.position;
+            assert!((x.abs() - 0.5).abs() < 0.015 && (y.abs() - 0.5).abs() < 0.015, "{:?}", c.position);
+            assert!((z.abs() - 0.05).abs() < 0.015, "a corner between the top and the bottom: {:?}", c.position);
+        }
     }
 
     #[test]
