@@ -185,7 +185,7 @@ fn fit_simple(pts: &[V3], sigma: f64) -> Option<Fit> {
 }
 
 /// Most candidate break points along one chain (the dynamic programme is quadratic in them).
-const MAX_BREAKS: usize = 48;
+const MAX_BREAKS: usize = 24;
 
 /// An open chain cut into segments and arcs where the criterion prefers several curves to one
 /// (a line running tangentially into an arc, as B-rep edges do), by dynamic programming over
