@@ -407,19 +407,19 @@ fn test_time_passes_refine_the_same_answer() {
         assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
         read_cloud(&out, None).unwrap().attribute("sharp").unwrap().to_f64()
     };
-    let (one, three) = (labels("1"), labels("3"));
-    // The default is three passes (`learned::DEFAULT_PASSES`), not the plain network.
+    let (one, two) = (labels("1"), labels("2"));
+    // The default is two passes (`learned::DEFAULT_PASSES`), not the plain network.
     let default = d.path().join("default.ply");
     let st = sfcnet().args(["detect", EXAMPLE, "-q", "-o"]).arg(&default).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let default = read_cloud(&default, None).unwrap().attribute("sharp").unwrap().to_f64();
-    assert_eq!(default, three, "the default is --passes 3");
+    assert_eq!(default, two, "the default is --passes 2");
     assert_ne!(default, one, "the default is not --passes 1");
     let sharp = |v: &[f64]| v.iter().filter(|&&s| s == 1.0).count();
-    assert!(sharp(&three) > 100 && sharp(&three) < three.len() / 2, "{}", sharp(&three));
-    assert_ne!(default, labels("2"), "the default is not --passes 2");
+    assert!(sharp(&two) > 100 && sharp(&two) < two.len() / 2, "{}", sharp(&two));
+    assert_ne!(default, labels("3"), "the default is not --passes 3");
     // An average over shifted grids changes only uncertain points, near the label boundary.
-    let differ = one.iter().zip(&three).filter(|(a, b)| a != b).count();
+    let differ = one.iter().zip(&two).filter(|(a, b)| a != b).count();
     assert!(differ > 0 && differ * 20 < one.len(), "{differ} of {} labels changed", one.len());
 }
 

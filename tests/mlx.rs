@@ -68,7 +68,7 @@ fn meshlab_layout_is_read() {
             ("method", Value::Enum("classic".into())),
             ("k", Value::Int(24)),
             ("threshold", Value::Float(0.2)),
-            ("passes", Value::Int(3)),
+            ("passes", Value::Int(2)),
             ("thin", Value::Int(-1)),
             ("refine", Value::Bool(true))
         ]

@@ -42,7 +42,7 @@ fn bad_names_types_and_ranges_are_explained() {
             ("method", Value::Enum("learned".into())),
             ("k", Value::Int(16)),
             ("threshold", Value::Float(-1.0)),
-            ("passes", Value::Int(3)),
+            ("passes", Value::Int(2)),
             ("thin", Value::Int(-1)),
             ("refine", Value::Bool(true))
         ]

@@ -64,7 +64,7 @@ int main(void) {
   CHECK(params.k == 24 && params.threshold < 0.0f && params.skip_non_finite == 1);
   /* Every interface's default is the learned method with the embedded model; the checks on the
      noise-free cube below are the classic detector's. */
-  CHECK(params.method == SFCNET_METHOD_LEARNED && params.passes == 3 && params.thin == -1 && params.refine == 1);
+  CHECK(params.method == SFCNET_METHOD_LEARNED && params.passes == 2 && params.thin == -1 && params.refine == 1);
   params.method = SFCNET_METHOD_CLASSIC;
 
   /* Correct use: edges found, face centres smooth. */
@@ -142,7 +142,7 @@ int main(void) {
       int32_t refine;
     } *old = malloc(sizeof(struct v01_params)); /* on the heap, so ASan sees any read past it */
     old->method = 1, old->k = 24, old->threshold = -1, old->adaptive_floor = 0.15f;
-    old->adaptive_spread = 1, old->skip_non_finite = 1, old->passes = 3, old->thin = -1, old->refine = 1;
+    old->adaptive_spread = 1, old->skip_non_finite = 1, old->passes = 2, old->thin = -1, old->refine = 1;
     CHECK(sfcnet_detect((const sfcnet_params *)old, xyz, N, 12, &rn) == SFCNET_ERROR_INVALID_ARGUMENT);
     free(old);
   }
@@ -241,9 +241,9 @@ int main(void) {
       CHECK(ns > 0 && after < 0.8 * before);          /* moved towards the edges */
       printf("test_c_abi: learned on a box: %zu/%zu edge points sharp, %zu/%zu face points; mean edge distance %.4f -> %.4f\n",
              near_s, near_n, far_s, far_n, ns ? before / ns : 0.0, ns ? after / ns : 0.0);
-      /* The default is three test-time passes; one (the plain network) gives the same answer
+      /* The default is two test-time passes; one (the plain network) gives the same answer
          but for a few uncertain points. */
-      CHECK(lp.passes == 3);
+      CHECK(lp.passes == 2);
       lp.passes = 1;
       sfcnet_result *l2 = NULL;
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_OK && l2 != NULL);
@@ -257,7 +257,7 @@ int main(void) {
       lp.passes = 0;
       CHECK(sfcnet_detect(&lp, box, M, 12, &l2) == SFCNET_ERROR_INVALID_ARGUMENT && l2 == NULL);
       CHECK(strstr(sfcnet_last_error(), "params.passes") != NULL);
-      lp.passes = 3;
+      lp.passes = 2;
       /* Thinning: the box is smaller than the model's training clouds (15000 points on
          average), so the default (-1) and 0 (every voxel) agree exactly; thinning it to 3000
          points changes the subsample, hence some labels. */

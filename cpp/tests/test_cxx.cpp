@@ -53,7 +53,7 @@ int main() {
   CHECK(d->displacements().size() == xyz.size());
   // The defaults are every interface's: the learned method, which moves sharp points.
   const sfcnet::rs::Config def = sfcnet::rs::default_config();
-  CHECK(def.method == 1 && def.passes == 3 && def.thin == -1 && def.refine && def.threshold < 0);
+  CHECK(def.method == 1 && def.passes == 2 && def.thin == -1 && def.refine && def.threshold < 0);
   rust::Box<sfcnet::rs::Detection> l = sfcnet::rs::detect(cube, def);
   std::size_t moved = 0;
   for (std::size_t i = 0; i < l->size(); ++i) {

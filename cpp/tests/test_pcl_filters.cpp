@@ -67,7 +67,7 @@ std::vector<int> sharpColumn(const std::string& path) {
 
 /// Runs `sfcnet detect CLI_ARGS` and the detection filter (`learned` or its defaults) on the
 /// same cloud; expects the same labels; returns the filter's sharp count.
-static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int passes = 3, bool refine = true) {
+static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int passes = 2, bool refine = true) {
   const std::string out = cliDetect(cliArgs);
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   EXPECT_EQ(pcl::io::loadPCDFile(out, *cloud), 0);
@@ -76,7 +76,7 @@ static std::size_t compareWithCli(const std::string& cliArgs, bool learned, int 
   sfcnet::SharpFeatureDetection<pcl::PointXYZ> det;  // defaults, as a PCL user would
   EXPECT_EQ(det.getMethod(), sfcnet::Method::Learned);  // the CLI's default too
   if (!learned) det.setMethod(sfcnet::Method::Classic);
-  EXPECT_EQ(det.getPasses(), 3);  // the CLI's default too
+  EXPECT_EQ(det.getPasses(), 2);  // the CLI's default too
   det.setPasses(passes);
   EXPECT_EQ(det.getPasses(), passes);
   EXPECT_EQ(det.getThin(), -1);
@@ -113,8 +113,8 @@ TEST(SharpFeatureDetection, SameLabelsAsTheCli) {
 
 TEST(SharpFeatureDetection, LearnedSameLabelsAsTheCli) {
   EXPECT_GT(compareWithCli("", true), 100u);  // the CLI's default: the embedded model
-  EXPECT_GT(compareWithCli("--passes 2", true, 2), 100u);
-  EXPECT_GT(compareWithCli("--refine false", true, 3, false), 100u);
+  EXPECT_GT(compareWithCli("--passes 3", true, 3), 100u);
+  EXPECT_GT(compareWithCli("--refine false", true, 2, false), 100u);
 }
 
 // The defaults on both sides: the learned method moves sharp points (the classic one does not),

@@ -173,7 +173,7 @@ typedef struct sfcnet_params {
   int32_t skip_non_finite;
   /*
    Test-time passes of the learned detector, averaged over turned views on shifted voxel grids (1 to 16;
-   the default is 3; 1 is the plain network; N passes take up to N times as long). The classic
+   the default is 2; 1 is the plain network; N passes take up to N times as long). The classic
    detector ignores it.
    */
   uint32_t passes;

@@ -90,7 +90,7 @@ pub struct sfcnet_params {
     /// users expect of organised clouds. Zero: such a point is an error.
     pub skip_non_finite: i32,
     /// Test-time passes of the learned detector, averaged over turned views on shifted voxel grids (1 to 16;
-    /// the default is 3; 1 is the plain network; N passes take up to N times as long). The classic
+    /// the default is 2; 1 is the plain network; N passes take up to N times as long). The classic
     /// detector ignores it.
     pub passes: u32,
     /// Learned detector: a cloud of more points is subsampled for the network as if only this

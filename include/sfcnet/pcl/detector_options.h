@@ -33,7 +33,7 @@ class DetectorOptions {
   }
   float getAdaptiveFloor() const { return config_.adaptive_floor; }
   float getAdaptiveSpread() const { return config_.adaptive_spread; }
-  /// Learned: test-time passes (1 to 16, default 3; 1 is the plain network; N passes, up to N
+  /// Learned: test-time passes (1 to 16, default 2; 1 is the plain network; N passes, up to N
   /// times the time).
   void setPasses(int n) { config_.passes = static_cast<std::uint32_t>(n); }
   int getPasses() const { return static_cast<int>(config_.passes); }

@@ -24,7 +24,7 @@ class SharpFeatureConsolidation : public pcl::Filter<PointT>, public DetectorOpt
   using Ptr = pcl::shared_ptr<SharpFeatureConsolidation<PointT>>;
   using ConstPtr = pcl::shared_ptr<const SharpFeatureConsolidation<PointT>>;
 
-  /// Defaults: every interface's (the learned method with the embedded model, 3 passes), smooth
+  /// Defaults: every interface's (the learned method with the embedded model, 2 passes), smooth
   /// points kept.
   SharpFeatureConsolidation() : keep_smooth_(true) {
     filter_name_ = "SharpFeatureConsolidation";

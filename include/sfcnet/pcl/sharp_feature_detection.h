@@ -36,7 +36,7 @@ class SharpFeatureDetection : public pcl::FilterIndices<PointT>, public Detector
   using Ptr = pcl::shared_ptr<SharpFeatureDetection<PointT>>;
   using ConstPtr = pcl::shared_ptr<const SharpFeatureDetection<PointT>>;
 
-  /// Defaults: every interface's (the learned method with the embedded model, 3 passes).
+  /// Defaults: every interface's (the learned method with the embedded model, 2 passes).
   explicit SharpFeatureDetection(bool extract_removed_indices = false)
       : pcl::FilterIndices<PointT>(extract_removed_indices) {
     filter_name_ = "SharpFeatureDetection";

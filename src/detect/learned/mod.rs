@@ -188,14 +188,14 @@ pub const MAX_PASSES: usize = 16;
 /// Test-time passes of a detector built without [`LearnedDetector::with_passes`], and of every
 /// interface's default (CLI, operations, C ABI, PCL filters).
 ///
-/// Three: each pass after the first (a turned view on a shifted voxel grid) raises test F1, by
-/// about one point for the second and 0.4 for the third (docs/results.md, Table 2), which
-/// took the model shipped 2026-12-17 over F1 0.90 at the default call (90.20 on the test
-/// split, 90.21 on validation). The passes of a cloud of moderate size run side by side
-/// ([`input::PARALLEL_PASSES_MAX_POINTS`]). It was two until the host inference pass ([`host`])
-/// and the Morton-ordered subsample made a pass cheaper: three now take about 1.2× what two
-/// took before, and four 0.78× what four did (docs/results.md, benchmark). `with_passes(1)` is the plain network.
-pub const DEFAULT_PASSES: usize = 3;
+/// Two: the second pass (a turned view on a shifted voxel grid) raises test F1 by about one
+/// point, a third by 0.2–0.4 more (docs/results.md, Table 2) for half as much time again. Three
+/// were the default while the subsample's voxel was 0.045; at the finer voxel 0.03 a pass costs
+/// more, and two passes keep the default call's time near what three took before, at F1 within
+/// 0.35 of three on the test splits (docs/learned-design.md, "Test-time passes"). The passes of
+/// a cloud of moderate size run side by side ([`input::PARALLEL_PASSES_MAX_POINTS`]).
+/// `with_passes(1)` is the plain network.
+pub const DEFAULT_PASSES: usize = 2;
 
 /// Default number of subsample points per tile (before the halo).
 pub const DEFAULT_TILE_POINTS: usize = 60_000;
