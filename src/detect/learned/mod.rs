@@ -189,7 +189,8 @@ pub const MAX_PASSES: usize = 16;
 /// interface's default (CLI, operations, C ABI, PCL filters).
 ///
 /// Two: the second pass (a turned view on a shifted voxel grid) raises test F1 by about one
-/// point, a third by 0.2–0.4 more (docs/results.md, Table 2) for half as much time again. Three
+/// point (docs/results.md, Table 2), a third by 0.2–1.0 more with the model shipped 2026-12-24
+/// (docs/results.md, its section) for half as much time again. Three
 /// were the default while the subsample's voxel was 0.045; at the finer voxel 0.03 a pass costs
 /// more, and two passes keep the default call's time near what three took before, at F1 within
 /// 0.35 of three on the test splits (docs/learned-design.md, "Test-time passes"). The passes of

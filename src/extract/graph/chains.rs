@@ -18,6 +18,8 @@
 //! 4. An open chain is cut where it turns by more than [`TURN_DEG`] both over a window of two
 //!    link radii and over one: a corner turns as much over either window, a smooth bend half
 //!    as much over the shorter.
+//! 5. Open chains whose ends face each other across a gap of at most [`BRIDGE_RADII`] link radii
+//!    are joined ([`bridge_gaps`]), and a chain whose own ends face each other so is a loop.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -211,10 +213,18 @@ pub const BRIDGE_DEG: f64 = 25.0;
 pub const BRIDGE_MIN_POINTS: usize = 3;
 
 /// A chain end: its last point and its outward direction (principal axis of the chain's points
-/// within one link radius of it, pointing away from their centroid).
+/// within one link radius of it along the chain, pointing away from their centroid; along the
+/// chain, so that the other end of a chain that nearly closes does not count).
 fn end_ray(c: &Chain, pts: &[V3], side: usize, radius: f64) -> Option<(V3, V3)> {
     let e = pts[if side == 0 { c.idx[0] } else { c.idx[c.idx.len() - 1] }];
-    let near: Vec<V3> = c.idx.iter().map(|&i| pts[i]).filter(|p| (p - e).norm() <= radius).collect();
+    let q: Vec<V3> = c.idx.iter().map(|&i| pts[i]).collect();
+    let l = chain_length(&q).max(1e-300);
+    let near: Vec<V3> = q
+        .iter()
+        .zip(&c.param)
+        .filter(|(p, t)| (if side == 0 { **t } else { 1.0 - **t }) * l <= radius && (*p - e).norm() <= radius)
+        .map(|(p, _)| *p)
+        .collect();
     if near.len() < 2 {
         return None;
     }
@@ -254,9 +264,10 @@ fn joined_chain(a: &Chain, sa: usize, b: &Chain, sb: usize, pts: &[V3]) -> Chain
 /// Joins open chains whose ends face each other across a gap of at most [`BRIDGE_RADII`] link
 /// radii, each end's direction within [`BRIDGE_DEG`] of the gap: a detector leaves gaps along
 /// a crease (points it missed, consolidated points that clump), and a crease fitted in pieces
-/// is cut at the gaps instead of at its own joins. Closest pair first; a chain never joins
-/// itself (a loop is the merging step's to close). A corner hidden in a gap is cut again by
-/// the fitting, which sees both sides of it.
+/// is cut at the gaps instead of at its own joins. Closest pair first; ends within the band
+/// tolerance of each other join when their directions are within [`BRIDGE_DEG`] of opposite.
+/// Then a chain of at least [`MIN_LOOP_POINTS`] whose own two ends face each other that way is
+/// a loop. A corner hidden in a gap is cut again by the fitting, which sees both sides of it.
 fn bridge_gaps(mut chains: Vec<Chain>, pts: &[V3], len: &Lengths) -> Vec<Chain> {
     let reach = BRIDGE_RADII * len.radius;
     let cos = BRIDGE_DEG.to_radians().cos();
@@ -274,8 +285,11 @@ fn bridge_gaps(mut chains: Vec<Chain>, pts: &[V3], len: &Lengths) -> Vec<Chain> 
                         if g > reach {
                             continue;
                         }
-                        let ok =
-                            (w.dot(&da) >= cos * g && -w.dot(&db) >= cos * g) || (g <= len.tau && -da.dot(&db) >= cos);
+                        let ok = if g <= len.tau {
+                            -da.dot(&db) >= cos
+                        } else {
+                            w.dot(&da) >= cos * g && -w.dot(&db) >= cos * g
+                        };
                         if ok && best.is_none_or(|x| g < x.0) {
                             best = Some((g, a, sa, b, sb));
                         }

@@ -188,9 +188,10 @@ pub(crate) fn meeting_point(ends: &[(V3, V3)], mu: f64) -> V3 {
 /// Weight of the ends themselves in [`meeting_point`].
 const MU: f64 = 0.02;
 
-/// Whether the crease end `(e, d)` can end at the corner `x`: within `reach` of it, or pointing
-/// at it from within twice that (an acute corner's junction zone is long), and not past it by
-/// more than [`RAY_MISS`] of the radius (an end runs towards its corner, never away from it).
+/// Whether the crease end `(e, d)` can end at the corner `x`: within [`RAY_MISS`] of `reach` of
+/// it; or within `reach` with its ray passing within that of it; or pointing at it from within
+/// twice `reach` (an acute corner's junction zone is long); and in each case not past it by
+/// more than that (an end runs towards its corner, never away from it).
 fn reaches(end: &(V3, V3), x: &V3, reach: f64) -> bool {
     let (e, d) = end;
     let w = x - e;
@@ -202,7 +203,8 @@ fn reaches(end: &(V3, V3), x: &V3, reach: f64) -> bool {
 }
 
 /// Corners where two or more crease ends meet, agglomerated best pair first: two ends of
-/// different curves pair when the meeting point of their rays is one both [`reaches`], ranked
+/// different curves within twice `reach` pair when the meeting point of their rays is one both
+/// [`reaches`], ranked
 /// by how far that point is from the farther end; two groups join only when every end of both
 /// reaches the meeting point of all, and no curve comes twice. Proximity alone would chain the
 /// two corners of a short edge (a chamfer between two long edges) into one, since all four ends

@@ -260,6 +260,9 @@ fn fit_loop(q: &[V3], c: &chains::Chain, sigma: f64, min_points: usize) -> Vec<P
     let first = open_at(0);
     let Some(longest) = first.iter().max_by_key(|p| p.0.len()) else { return closed.map(|b| b.1).unwrap_or_default() };
     let mut cut = open_at(longest.0[longest.0.len() / 2]);
+    if cut.is_empty() {
+        return closed.map(|b| b.1).unwrap_or_default();
+    }
     if cut.len() >= 2 {
         let (head, tail) = (&cut[0], &cut[cut.len() - 1]);
         let members: Vec<usize> = tail.0.iter().chain(&head.0).copied().collect();
@@ -680,9 +683,10 @@ mod tests {
 
     #[test]
     fn a_crease_with_a_gap_is_one_curve() {
-        // A gap of 0.08 on one edge, wider than the link radius (0.05 here) and narrower than
-        // the bridge (two link radii): twelve segments, the gapped edge whole.
-        let pts = cuboid_edges([0.5; 3], 0.01, 0.002, 0.08);
+        // A gap of 0.08 between the nearest points of one edge, wider than the link radius
+        // (0.05 here) and narrower than the bridge (two link radii): twelve segments, the
+        // gapped edge whole.
+        let pts = cuboid_edges([0.5; 3], 0.01, 0.002, 0.07);
         let g = crease_graph(&pts, 0.02, &GraphParams::default());
         assert!((g.link_radius - 0.05).abs() < 1e-9, "{}", g.link_radius);
         assert_eq!(g.curves.len(), 12, "{:?}", g.curves.iter().map(|c| c.kind()).collect::<Vec<_>>());
@@ -697,7 +701,7 @@ mod tests {
     #[test]
     fn a_rounded_square_with_gaps_in_its_arcs_gives_its_lines_and_arcs() {
         // Four sides 1 long joined by quarter circles of radius 0.25, every 0.01, each arc
-        // missing its middle 0.08 (a detector's gap, wider than the link radius): the chains
+        // missing about 0.07 of its middle (a detector's gap, wider than the link radius): the chains
         // bridge the gaps, so each arc is fitted whole, between its two sides.
         let (r, half) = (0.25, 0.5);
         let mut pts = Vec::new();
