@@ -271,9 +271,9 @@ fn joined_chain(a: &Chain, sa: usize, b: &Chain, sb: usize, pts: &[V3]) -> Chain
 fn bridge_gaps(mut chains: Vec<Chain>, pts: &[V3], len: &Lengths) -> Vec<Chain> {
     let reach = BRIDGE_RADII * len.radius;
     let cos = BRIDGE_DEG.to_radians().cos();
+    let ray = |c: &Chain| [end_ray(c, pts, 0, len.radius), end_ray(c, pts, 1, len.radius)];
+    let mut rays: Vec<[Option<(V3, V3)>; 2]> = chains.iter().map(ray).collect();
     loop {
-        let rays: Vec<[Option<(V3, V3)>; 2]> =
-            chains.iter().map(|c| [end_ray(c, pts, 0, len.radius), end_ray(c, pts, 1, len.radius)]).collect();
         let mut best: Option<(f64, usize, usize, usize, usize)> = None;
         for a in 0..chains.len() {
             for b in a + 1..chains.len() {
@@ -300,6 +300,8 @@ fn bridge_gaps(mut chains: Vec<Chain>, pts: &[V3], len: &Lengths) -> Vec<Chain> 
         let Some((_, a, sa, b, sb)) = best else { break };
         let j = joined_chain(&chains[a], sa, &chains[b], sb, pts);
         chains.swap_remove(b);
+        rays.swap_remove(b);
+        rays[a] = ray(&j);
         chains[a] = j;
     }
     // A chain whose own ends face each other across such a gap is a loop.
