@@ -423,6 +423,41 @@ fn test_time_passes_refine_the_same_answer() {
     assert!(differ > 0 && differ * 20 < one.len(), "{differ} of {} labels changed", one.len());
 }
 
+/// The number after `label` and before `suffix` on the line of `out` that starts with `line`.
+fn number_in(out: &str, line: &str, label: &str, suffix: &str) -> f64 {
+    let l = out.lines().find(|l| l.starts_with(line)).unwrap_or_else(|| panic!("no line {line:?} in:\n{out}"));
+    let at = l.find(label).unwrap_or_else(|| panic!("no {label:?} in {l:?}")) + label.len();
+    let rest = &l[at..];
+    let end = rest.find(suffix).unwrap_or(rest.len());
+    rest[..end].trim().parse().unwrap_or_else(|e| panic!("{:?} in {l:?}: {e}", &rest[..end]))
+}
+
+#[test]
+fn bench_compares_a_model_file_with_the_embedded_model() {
+    // A missing model fails before any timing, naming the option and the path.
+    let out = sfcnet().args(["-q", "bench", "--max-points", "10000", "--compare", "no/such.sfm"]).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--compare") && err.contains("no/such.sfm"), "{err}");
+    // The shipped file against the embedded copy of itself: its rows are in the table, and the
+    // printed ratio is the quotient of the two printed times.
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/models/sfcnet-dgcnn.sfm");
+    let out = sfcnet()
+        .args(["-q", "--threads", "2", "bench", "--max-points", "10000", "--repeat", "1", "--compare", model])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}{text}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.lines().any(|l| l.starts_with("| ") && l.contains(model)), "no row names the compared model:\n{text}");
+    let line = "compared model / embedded model at 10k points:";
+    let c = number_in(&text, line, ":", "ms /");
+    let l = number_in(&text, line, "ms /", "ms =");
+    let ratio = number_in(&text, line, "ms =", "\n");
+    assert!(c > 0.0 && l > 0.0);
+    // Printed times have one decimal and the ratio three.
+    assert!((ratio - c / l).abs() <= 0.0005 + (0.05 / l) * (1.0 + c / l), "{c} / {l} printed as {ratio}");
+}
+
 #[test]
 fn learned_model_errors_name_the_problem() {
     let d = tempfile::tempdir().unwrap();

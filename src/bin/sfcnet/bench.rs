@@ -38,6 +38,16 @@ pub fn run(
 ) -> Result<(), String> {
     let sizes: Vec<usize> = [10_000, 100_000, 1_000_000].into_iter().filter(|&n| n <= max_points).collect();
     let largest = *sizes.last().ok_or("--max-points must be at least 10000")?;
+    // The compared model is read before any timing, so that a bad path fails at once.
+    let compare = match compare {
+        Some(path) => {
+            let dev = sfcnet::detect::learned::device("flex").map_err(|e| e.to_string())?;
+            let det = sfcnet::detect::learned::LearnedDetector::from_file(&path, dev)
+                .map_err(|e| format!("--compare: {e}"))?;
+            Some((det, path))
+        }
+        None => None,
+    };
     let pb = sfcnet::progress::bar((sizes.len() * (2 + usize::from(compare.is_some())) + 12) as u64, "bench", quiet);
     let part = example_part();
     let clouds: Vec<Vec<[f32; 3]>> = sizes.iter().map(|&n| sample_union(&part, n, 0.2, 1)).collect();
@@ -46,9 +56,7 @@ pub fn run(
     let (learned, learned_10k) = learned_rows(&clouds, &sizes, repeat, &pb)?;
     rows.extend(learned);
     let compared = match compare {
-        Some(path) => {
-            let dev = sfcnet::detect::learned::device("flex").map_err(|e| e.to_string())?;
-            let det = sfcnet::detect::learned::LearnedDetector::from_file(&path, dev).map_err(|e| e.to_string())?;
+        Some((det, path)) => {
             let (r, at_10k) = default_call_rows(&det, &path.display().to_string(), &clouds, &sizes, repeat, &pb);
             rows.extend(r);
             at_10k

@@ -58,7 +58,8 @@ pub(crate) fn distances(curve: &SharpCurve, pts: &[V3]) -> Vec<f64> {
             {
                 poly.push(f);
             }
-            pts.iter().map(|p| polyline_distance(&poly, p)).collect()
+            let probe = Probe::new(&poly);
+            pts.iter().map(|p| probe.distance(p)).collect()
         }
     }
 }
@@ -66,19 +67,62 @@ pub(crate) fn distances(curve: &SharpCurve, pts: &[V3]) -> Vec<f64> {
 /// Points along an ellipse or B-spline for [`distances`].
 const PROBE_SAMPLES: usize = 400;
 
-fn polyline_distance(poly: &[V3], p: &V3) -> f64 {
-    if poly.len() == 1 {
-        return (poly[0] - p).norm();
+/// Segments of a probe polyline per bounding ball of [`Probe`].
+const PROBE_BLOCK: usize = 16;
+
+/// A polyline with a bounding ball around every [`PROBE_BLOCK`] of its segments, so that a
+/// point's distance visits only the blocks that can hold its nearest segment (exact: a segment
+/// lies in any ball that holds both its ends).
+struct Probe<'a> {
+    poly: &'a [V3],
+    /// `(centre, radius, first segment, end segment)`.
+    blocks: Vec<(V3, f64, usize, usize)>,
+}
+
+impl<'a> Probe<'a> {
+    fn new(poly: &'a [V3]) -> Probe<'a> {
+        let segments = poly.len().saturating_sub(1);
+        let blocks = (0..segments)
+            .step_by(PROBE_BLOCK)
+            .map(|first| {
+                let end = (first + PROBE_BLOCK).min(segments);
+                let v = &poly[first..=end];
+                let centre = v.iter().sum::<V3>() / v.len() as f64;
+                let radius = v.iter().map(|q| (q - centre).norm()).fold(0.0, f64::max);
+                (centre, radius, first, end)
+            })
+            .collect();
+        Probe { poly, blocks }
     }
-    poly.windows(2)
-        .map(|w| {
-            let d = w[1] - w[0];
-            let l2 = d.norm_squared();
-            let t = if l2 > 0.0 { ((p - w[0]).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
-            (w[0] + d * t - p).norm_squared()
-        })
-        .fold(f64::INFINITY, f64::min)
-        .sqrt()
+
+    fn segment_d2(&self, k: usize, p: &V3) -> f64 {
+        let (a, b) = (self.poly[k], self.poly[k + 1]);
+        let d = b - a;
+        let l2 = d.norm_squared();
+        let t = if l2 > 0.0 { ((p - a).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
+        (a + d * t - p).norm_squared()
+    }
+
+    fn block_d2(&self, b: usize, p: &V3) -> f64 {
+        let (_, _, first, end) = self.blocks[b];
+        (first..end).map(|k| self.segment_d2(k, p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// Distance of `p` to the polyline.
+    fn distance(&self, p: &V3) -> f64 {
+        if self.blocks.is_empty() {
+            return self.poly.first().map_or(f64::INFINITY, |q| (q - p).norm());
+        }
+        let lower: Vec<f64> = self.blocks.iter().map(|(c, r, _, _)| ((p - c).norm() - r).max(0.0)).collect();
+        let first = (0..lower.len()).min_by(|&a, &b| lower[a].total_cmp(&lower[b])).unwrap_or(0);
+        let mut best = self.block_d2(first, p);
+        for (b, &lb) in lower.iter().enumerate() {
+            if b != first && lb * lb < best {
+                best = best.min(self.block_d2(b, p));
+            }
+        }
+        best.sqrt()
+    }
 }
 
 /// Root-mean-square distance of `pts` to `curve` (see [`distances`]).
@@ -206,16 +250,30 @@ pub(crate) fn segment_chain(pts: &[V3], param: &[f64], sigma: f64, min_points: u
     let mut best: Vec<Option<(f64, usize, Option<Fit>)>> = vec![None; b];
     best[0] = Some((0.0, 0, None));
     for j in 1..b {
-        for i in 0..j {
+        // Longest pieces last, stopping at the first that is inadequate both as a line and as
+        // an arc: a longer one holds all its points and is taken to be inadequate too. Not
+        // exact (a short piece's arc can be unstable where a longer one's is not): it cost 0.3
+        // points of curve precision and 0.1 of recall on the extruded test split, for a
+        // fifth of the graph's time.
+        for i in (0..j).rev() {
             let (lo, hi) = (breaks[i], breaks[j]);
             if hi - lo < min_points.max(3) {
                 continue;
             }
-            let Some((base, _, _)) = best[i] else { continue };
             let Some(f) = fit_simple(&pts[lo..hi], sigma) else { continue };
+            let inadequate = f.cost >= INADEQUATE / 2.0;
+            let Some((base, _, _)) = best[i] else {
+                if inadequate {
+                    break;
+                }
+                continue;
+            };
             let total = base + f.cost;
             if best[j].as_ref().is_none_or(|x| total < x.0) {
                 best[j] = Some((total, i, Some(f)));
+            }
+            if inadequate {
+                break;
             }
         }
     }
@@ -694,6 +752,31 @@ mod tests {
         assert!(s.b.norm() < 0.015, "segment ends at {:?}", s.b);
         assert!(c.point(0.0).norm() < 0.015, "arc starts at {:?}", c.point(0.0));
         assert!((c.radius - r).abs() < 0.005, "radius {}", c.radius);
+    }
+
+    #[test]
+    fn the_blocked_polyline_distance_is_the_brute_force_one() {
+        // A wiggly closed-ish polyline and points around it: the bounded search must give
+        // exactly the minimum over every segment.
+        let poly: Vec<V3> = (0..=301)
+            .map(|i| {
+                let t = i as f64 * 0.021;
+                V3::new(t.cos() * (1.0 + 0.2 * (5.0 * t).sin()), t.sin(), 0.1 * (3.0 * t).cos())
+            })
+            .collect();
+        let probe = Probe::new(&poly);
+        for q in noisy(poly.iter().step_by(7).copied().collect(), 0.3, 5) {
+            let brute = poly
+                .windows(2)
+                .map(|w| {
+                    let d = w[1] - w[0];
+                    let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+                    (w[0] + d * t - q).norm()
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(probe.distance(&q), brute, "at {q:?}");
+        }
+        assert_eq!(Probe::new(&poly[..1]).distance(&V3::new(3.0, 4.0, 0.0)), (poly[0] - V3::new(3.0, 4.0, 0.0)).norm());
     }
 
     #[test]
