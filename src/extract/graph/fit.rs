@@ -185,15 +185,6 @@ pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspl
     if pts.len() < 3 || pts.len() != param.len() {
         return None;
     }
-    let mut cands: Vec<SharpCurve> = Vec::new();
-    if !closed {
-        cands.extend(fit_segment(pts).map(SharpCurve::Segment));
-    }
-    let circle = fit_circle(pts, closed);
-    if let Some(c) = circle {
-        cands.push(SharpCurve::Circle(c));
-        cands.extend(fit_ellipse(pts, &c, closed).map(SharpCurve::Ellipse));
-    }
     let consider = |best: &mut Option<Fit>, curve: SharpCurve| {
         let (c, rms) = judged(&curve, pts, sigma);
         if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
@@ -201,8 +192,20 @@ pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspl
         }
     };
     let mut best: Option<Fit> = None;
-    for c in cands {
-        consider(&mut best, c);
+    if !closed && let Some(s) = fit_segment(pts) {
+        consider(&mut best, SharpCurve::Segment(s));
+    }
+    // Each richer type only where it could cost less than the best so far (a circle has at
+    // least 6 parameters, an ellipse 8; see `could_beat`).
+    if could_beat(&best, pts.len(), sigma, 6)
+        && let Some(c) = fit_circle(pts, closed)
+    {
+        consider(&mut best, SharpCurve::Circle(c));
+        if could_beat(&best, pts.len(), sigma, 8)
+            && let Some(e) = fit_ellipse(pts, &c, closed)
+        {
+            consider(&mut best, SharpCurve::Ellipse(e));
+        }
     }
     // A B-spline only where the analytic types leave error above the noise floor.
     let above_floor = best.as_ref().is_none_or(|b| b.rms > 1.5 * sigma || b.cost >= INADEQUATE / 2.0);
@@ -215,15 +218,30 @@ pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspl
     best
 }
 
+/// Whether a curve type with at least `params` parameters could cost strictly less on `n`
+/// points than `best`: its cost is at least [`cost`] at the noise floor, so when `best` already
+/// costs no more than that, fitting the type cannot change the choice (ties keep the simpler
+/// type, which is tried first).
+fn could_beat(best: &Option<Fit>, n: usize, sigma: f64, params: usize) -> bool {
+    best.as_ref().is_none_or(|b| b.cost > cost(n, 0.0, sigma, params))
+}
+
 /// The cheaper analytic fit (segment or arc) of ordered points, for [`segment_chain`].
 fn fit_simple(pts: &[V3], sigma: f64) -> Option<Fit> {
     let mut best: Option<Fit> = None;
-    let cands = [fit_segment(pts).map(SharpCurve::Segment), fit_circle(pts, false).map(SharpCurve::Circle)];
-    for curve in cands.into_iter().flatten() {
+    let consider = |best: &mut Option<Fit>, curve: SharpCurve| {
         let (c, rms) = judged(&curve, pts, sigma);
         if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
-            best = Some(Fit { curve, rms, cost: c });
+            *best = Some(Fit { curve, rms, cost: c });
         }
+    };
+    if let Some(s) = fit_segment(pts) {
+        consider(&mut best, SharpCurve::Segment(s));
+    }
+    if could_beat(&best, pts.len(), sigma, 6)
+        && let Some(c) = fit_circle(pts, false)
+    {
+        consider(&mut best, SharpCurve::Circle(c));
     }
     best
 }
@@ -803,6 +821,93 @@ mod tests {
         assert!((c.radius - 0.4).abs() < 0.005, "{}", c.radius);
         assert!((c.center - V3::new(0.1, 0.2, 0.3)).norm() < 0.01);
         assert!((c.sweep - std::f64::consts::FRAC_PI_2).abs() < 0.05, "{}", c.sweep);
+    }
+
+    /// The analytic choice of [`fit_with`] made the long way: every type fitted and judged.
+    fn every_analytic_type(pts: &[V3], closed: bool, sigma: f64) -> Option<(f64, &'static str)> {
+        let mut cands: Vec<SharpCurve> = Vec::new();
+        if !closed {
+            cands.extend(fit_segment(pts).map(SharpCurve::Segment));
+        }
+        if let Some(c) = fit_circle(pts, closed) {
+            cands.push(SharpCurve::Circle(c));
+            cands.extend(fit_ellipse(pts, &c, closed).map(SharpCurve::Ellipse));
+        }
+        let mut best: Option<(f64, &'static str)> = None;
+        for c in cands {
+            let (cost, rms) = judged(&c, pts, sigma);
+            let name = match c {
+                SharpCurve::Segment(_) => "segment",
+                SharpCurve::Circle(_) => "circle",
+                SharpCurve::Ellipse(_) => "ellipse",
+                SharpCurve::BSpline(_) => "bspline",
+            };
+            if rms.is_finite() && best.is_none_or(|b| cost < b.0) {
+                best = Some((cost, name));
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn skipping_types_that_cannot_win_keeps_the_choice() {
+        // Lines, arcs, ellipse arcs and an L, at noise below, at and above the floor: the pruned
+        // choice is the one of fitting every type, cost for cost.
+        let shapes: Vec<(Vec<V3>, bool)> = vec![
+            ((0..40).map(|i| V3::new(i as f64 * 0.01, 0.0, 0.0)).collect(), false),
+            (
+                (0..60)
+                    .map(|i| V3::from_fn(|k, _| [0.3 * (i as f64 * 0.03).cos(), 0.3 * (i as f64 * 0.03).sin(), 0.0][k]))
+                    .collect(),
+                false,
+            ),
+            (
+                (0..80).map(|i| V3::new(0.5 * (i as f64 * 0.05).cos(), 0.0, 0.2 * (i as f64 * 0.05).sin())).collect(),
+                false,
+            ),
+            (
+                (0..100)
+                    .map(|i| V3::new(0.5 * (i as f64 * 0.0628).cos(), 0.0, 0.2 * (i as f64 * 0.0628).sin()))
+                    .collect(),
+                true,
+            ),
+            (
+                (0..50)
+                    .map(|i| {
+                        if i < 25 {
+                            V3::new(i as f64 * 0.01, 0.0, 0.0)
+                        } else {
+                            V3::new(0.25, (i - 25) as f64 * 0.01, 0.0)
+                        }
+                    })
+                    .collect(),
+                false,
+            ),
+        ];
+        let mut checked = 0;
+        for (k, (clean, closed)) in shapes.into_iter().enumerate() {
+            for (j, amp) in [0.0005, 0.002, 0.006].into_iter().enumerate() {
+                let pts = noisy(clean.clone(), amp, (10 * k + j) as u64);
+                let sigma = 0.002;
+                let fast = fit_with(&pts, &params(pts.len()), closed, sigma, false).map(|f| f.cost);
+                let slow = every_analytic_type(&pts, closed, sigma).map(|b| b.0);
+                assert_eq!(fast, slow, "shape {k}, noise {amp}");
+                let simple = fit_simple(&pts, sigma).map(|f| f.cost);
+                let slow_simple =
+                    [fit_segment(&pts).map(SharpCurve::Segment), fit_circle(&pts, false).map(SharpCurve::Circle)]
+                        .into_iter()
+                        .flatten()
+                        .map(|c| judged(&c, &pts, sigma))
+                        .filter(|(_, rms)| rms.is_finite())
+                        .map(|(c, _)| c)
+                        .reduce(f64::min);
+                if !closed {
+                    assert_eq!(simple, slow_simple, "shape {k}, noise {amp} (segment or arc)");
+                }
+                checked += 1;
+            }
+        }
+        assert_eq!(checked, 15);
     }
 
     #[test]
