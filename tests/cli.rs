@@ -428,12 +428,13 @@ fn number_in(out: &str, line: &str, label: &str, suffix: &str) -> f64 {
     let l = out.lines().find(|l| l.starts_with(line)).unwrap_or_else(|| panic!("no line {line:?} in:\n{out}"));
     let at = l.find(label).unwrap_or_else(|| panic!("no {label:?} in {l:?}")) + label.len();
     let rest = &l[at..];
-    let end = rest.find(suffix).unwrap_or(rest.len());
+    let end = if suffix.is_empty() { rest.len() } else { rest.find(suffix).unwrap_or(rest.len()) };
     rest[..end].trim().parse().unwrap_or_else(|e| panic!("{:?} in {l:?}: {e}", &rest[..end]))
 }
 
 #[test]
 fn bench_compares_a_model_file_with_the_embedded_model() {
+    // The whole bench at 10k points, one repeat: some tens of seconds.
     // A missing model fails before any timing, naming the option and the path.
     let out = sfcnet().args(["-q", "bench", "--max-points", "10000", "--compare", "no/such.sfm"]).output().unwrap();
     assert!(!out.status.success());
@@ -452,8 +453,10 @@ fn bench_compares_a_model_file_with_the_embedded_model() {
     let line = "compared model / embedded model at 10k points:";
     let c = number_in(&text, line, ":", "ms /");
     let l = number_in(&text, line, "ms /", "ms =");
-    let ratio = number_in(&text, line, "ms =", "\n");
+    let ratio = number_in(&text, line, "ms =", "");
     assert!(c > 0.0 && l > 0.0);
+    // The same model timed twice: the two times are of one order.
+    assert!((0.2..5.0).contains(&ratio), "{c} / {l}");
     // Printed times have one decimal and the ratio three.
     assert!((ratio - c / l).abs() <= 0.0005 + (0.05 / l) * (1.0 + c / l), "{c} / {l} printed as {ratio}");
 }

@@ -268,11 +268,12 @@ pub(crate) fn segment_chain(pts: &[V3], param: &[f64], sigma: f64, min_points: u
     let mut best: Vec<Option<(f64, usize, Option<Fit>)>> = vec![None; b];
     best[0] = Some((0.0, 0, None));
     for j in 1..b {
-        // Longest pieces last, stopping at the first that is inadequate both as a line and as
+        // Longest pieces last, ending at the first that is inadequate both as a line and as
         // an arc: a longer one holds all its points and is taken to be inadequate too. Not
-        // exact (a short piece's arc can be unstable where a longer one's is not): it cost 0.3
-        // points of curve precision and 0.1 of recall on the extruded test split, for a
-        // fifth of the graph's time.
+        // exact (a short piece's arc can be unstable where a longer one's is not; where no
+        // adequate piece reaches a break point, the chain may fall back to its single best
+        // curve): on all 200 extruded test models curve precision and recall fell by 0.1
+        // each (docs/results.md, "Time").
         for i in (0..j).rev() {
             let (lo, hi) = (breaks[i], breaks[j]);
             if hi - lo < min_points.max(3) {
@@ -782,19 +783,40 @@ mod tests {
                 V3::new(t.cos() * (1.0 + 0.2 * (5.0 * t).sin()), t.sin(), 0.1 * (3.0 * t).cos())
             })
             .collect();
-        let probe = Probe::new(&poly);
-        for q in noisy(poly.iter().step_by(7).copied().collect(), 0.3, 5) {
-            let brute = poly
-                .windows(2)
+        let brute = |poly: &[V3], q: &V3| {
+            if poly.len() == 1 {
+                return (poly[0] - q).norm();
+            }
+            poly.windows(2)
                 .map(|w| {
                     let d = w[1] - w[0];
-                    let t = ((q - w[0]).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+                    let l2 = d.norm_squared();
+                    let t = if l2 > 0.0 { ((q - w[0]).dot(&d) / l2).clamp(0.0, 1.0) } else { 0.0 };
                     (w[0] + d * t - q).norm()
                 })
-                .fold(f64::INFINITY, f64::min);
-            assert_eq!(probe.distance(&q), brute, "at {q:?}");
+                .fold(f64::INFINITY, f64::min)
+        };
+        // Whole blocks and a partial last one, one full block and a last block of one segment,
+        // a single segment, and a repeated vertex (a closed curve's sample ending where it
+        // starts, then closed again).
+        let mut repeated = poly[..40].to_vec();
+        repeated.push(poly[39]);
+        repeated.push(poly[0]);
+        for (name, line) in [
+            ("302", &poly[..]),
+            ("18", &poly[..18]),
+            ("17", &poly[..17]),
+            ("2", &poly[..2]),
+            ("repeated", &repeated[..]),
+        ] {
+            let probe = Probe::new(line);
+            for q in noisy(poly.iter().step_by(7).copied().collect(), 0.3, 5) {
+                assert_eq!(probe.distance(&q), brute(line, &q), "{name} vertices, at {q:?}");
+            }
         }
-        assert_eq!(Probe::new(&poly[..1]).distance(&V3::new(3.0, 4.0, 0.0)), (poly[0] - V3::new(3.0, 4.0, 0.0)).norm());
+        let far = V3::new(3.0, 4.0, 0.0);
+        assert_eq!(Probe::new(&poly[..1]).distance(&far), (poly[0] - far).norm());
+        assert_eq!(Probe::new(&[]).distance(&far), f64::INFINITY);
     }
 
     #[test]
@@ -836,17 +858,20 @@ mod tests {
         let mut best: Option<(f64, &'static str)> = None;
         for c in cands {
             let (cost, rms) = judged(&c, pts, sigma);
-            let name = match c {
-                SharpCurve::Segment(_) => "segment",
-                SharpCurve::Circle(_) => "circle",
-                SharpCurve::Ellipse(_) => "ellipse",
-                SharpCurve::BSpline(_) => "bspline",
-            };
             if rms.is_finite() && best.is_none_or(|b| cost < b.0) {
-                best = Some((cost, name));
+                best = Some((cost, type_name(&c)));
             }
         }
         best
+    }
+
+    fn type_name(c: &SharpCurve) -> &'static str {
+        match c {
+            SharpCurve::Segment(_) => "segment",
+            SharpCurve::Circle(_) => "circle",
+            SharpCurve::Ellipse(_) => "ellipse",
+            SharpCurve::BSpline(_) => "bspline",
+        }
     }
 
     #[test]
@@ -885,13 +910,22 @@ mod tests {
             ),
         ];
         let mut checked = 0;
+        let mut skipped = [false; 2];
         for (k, (clean, closed)) in shapes.into_iter().enumerate() {
             for (j, amp) in [0.0005, 0.002, 0.006].into_iter().enumerate() {
                 let pts = noisy(clean.clone(), amp, (10 * k + j) as u64);
                 let sigma = 0.002;
-                let fast = fit_with(&pts, &params(pts.len()), closed, sigma, false).map(|f| f.cost);
-                let slow = every_analytic_type(&pts, closed, sigma).map(|b| b.0);
+                let fit = fit_with(&pts, &params(pts.len()), closed, sigma, false);
+                let fast = fit.as_ref().map(|f| (f.cost, type_name(&f.curve)));
+                let slow = every_analytic_type(&pts, closed, sigma);
                 assert_eq!(fast, slow, "shape {k}, noise {amp}");
+                // Whether the bound skipped the arc after a winning segment, or the ellipse
+                // after a winning arc, in this case.
+                match fast.map(|f| f.1) {
+                    Some("segment") => skipped[0] |= !could_beat(&fit, pts.len(), sigma, 6),
+                    Some("circle") => skipped[1] |= !could_beat(&fit, pts.len(), sigma, 8),
+                    _ => {}
+                }
                 let simple = fit_simple(&pts, sigma).map(|f| f.cost);
                 let slow_simple =
                     [fit_segment(&pts).map(SharpCurve::Segment), fit_circle(&pts, false).map(SharpCurve::Circle)]
@@ -908,6 +942,7 @@ mod tests {
             }
         }
         assert_eq!(checked, 15);
+        assert!(skipped[0] && skipped[1], "the cases skip neither the arc nor the ellipse: {skipped:?}");
     }
 
     #[test]
