@@ -113,10 +113,18 @@ impl<'a> Probe<'a> {
         if self.blocks.is_empty() {
             return self.poly.first().map_or(f64::INFINITY, |q| (q - p).norm());
         }
-        let lower: Vec<f64> = self.blocks.iter().map(|(c, r, _, _)| ((p - c).norm() - r).max(0.0)).collect();
-        let first = (0..lower.len()).min_by(|&a, &b| lower[a].total_cmp(&lower[b])).unwrap_or(0);
+        // The block nearest by its bound first, then every other block its bound cannot rule
+        // out (the bounds are recomputed rather than stored: a point's distance is the hot path).
+        let lower = |b: &(V3, f64, usize, usize)| ((p - b.0).norm() - b.1).max(0.0);
+        let (first, _) = self
+            .blocks
+            .iter()
+            .map(lower)
+            .enumerate()
+            .fold((0, f64::INFINITY), |m, (b, lb)| if lb < m.1 { (b, lb) } else { m });
         let mut best = self.block_d2(first, p);
-        for (b, &lb) in lower.iter().enumerate() {
+        for (b, block) in self.blocks.iter().enumerate() {
+            let lb = lower(block);
             if b != first && lb * lb < best {
                 best = best.min(self.block_d2(b, p));
             }
@@ -185,12 +193,7 @@ pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspl
     if pts.len() < 3 || pts.len() != param.len() {
         return None;
     }
-    let consider = |best: &mut Option<Fit>, curve: SharpCurve| {
-        let (c, rms) = judged(&curve, pts, sigma);
-        if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
-            *best = Some(Fit { curve, rms, cost: c });
-        }
-    };
+    let consider = |best: &mut Option<Fit>, curve: SharpCurve| consider(best, curve, pts, sigma);
     let mut best: Option<Fit> = None;
     if !closed && let Some(s) = fit_segment(pts) {
         consider(&mut best, SharpCurve::Segment(s));
@@ -218,6 +221,15 @@ pub(crate) fn fit_with(pts: &[V3], param: &[f64], closed: bool, sigma: f64, bspl
     best
 }
 
+/// `curve` judged on `pts`, kept in `best` when it costs strictly less (so ties keep the type
+/// tried first).
+fn consider(best: &mut Option<Fit>, curve: SharpCurve, pts: &[V3], sigma: f64) {
+    let (c, rms) = judged(&curve, pts, sigma);
+    if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
+        *best = Some(Fit { curve, rms, cost: c });
+    }
+}
+
 /// Whether a curve type with at least `params` parameters could cost strictly less on `n`
 /// points than `best`: its cost is at least [`cost`] at the noise floor, so when `best` already
 /// costs no more than that, fitting the type cannot change the choice (ties keep the simpler
@@ -229,12 +241,7 @@ fn could_beat(best: &Option<Fit>, n: usize, sigma: f64, params: usize) -> bool {
 /// The cheaper analytic fit (segment or arc) of ordered points, for [`segment_chain`].
 fn fit_simple(pts: &[V3], sigma: f64) -> Option<Fit> {
     let mut best: Option<Fit> = None;
-    let consider = |best: &mut Option<Fit>, curve: SharpCurve| {
-        let (c, rms) = judged(&curve, pts, sigma);
-        if rms.is_finite() && best.as_ref().is_none_or(|b| c < b.cost) {
-            *best = Some(Fit { curve, rms, cost: c });
-        }
-    };
+    let consider = |best: &mut Option<Fit>, curve: SharpCurve| consider(best, curve, pts, sigma);
     if let Some(s) = fit_segment(pts) {
         consider(&mut best, SharpCurve::Segment(s));
     }
