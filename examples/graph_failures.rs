@@ -52,14 +52,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let f = sfcnet::detect::detect_cloud(&p.points, d.as_ref())?;
                 f.consolidated.iter().zip(&f.detection.sharp).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
             }
-            None => p
-                .points
-                .iter()
-                .zip(&p.truth.displacement)
-                .zip(&p.truth.sharp)
-                .filter(|(_, s)| **s)
-                .map(|((q, d), _)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]])
-                .collect(),
+            None => p.true_consolidated_sharp(),
         };
         let g = crease_graph(&pts, point_spacing(&p.points), &GraphParams::default());
         let (fitted, _) = graph_parts(&g);

@@ -128,6 +128,20 @@ pub struct Prepared {
     pub smooth_distance: Vec<f32>,
 }
 
+impl Prepared {
+    /// The true sharp points moved by their true displacement: points on the true curves, the
+    /// ideal input of the crease graph.
+    pub fn true_consolidated_sharp(&self) -> Vec<[f32; 3]> {
+        self.points
+            .iter()
+            .zip(&self.truth.displacement)
+            .zip(&self.truth.sharp)
+            .filter(|(_, s)| **s)
+            .map(|((q, d), _)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]])
+            .collect()
+    }
+}
+
 /// Samples, noises and labels model number `i`.
 pub fn prepare(name: &Path, gt: &GroundTruth, i: usize, params: &EvalParams) -> Result<Prepared, EvalError> {
     let (gt, _) = gt.normalized().map_err(|_| EvalError::EmptyMesh(name.to_path_buf()))?;
@@ -495,8 +509,6 @@ pub fn graph_scores(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], see
     let pick = |pos: &[[f32; 3]], lab: &[bool]| -> Vec<[f32; 3]> {
         pos.iter().zip(lab).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
     };
-    let moved: Vec<[f32; 3]> =
-        p.points.iter().zip(&p.truth.displacement).map(|(q, d)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]]).collect();
     let spacing = crate::extract::graph::point_spacing(&p.points);
     let truth = p.index.curves();
     let one = |pts: Vec<[f32; 3]>| -> [(GraphScore, f64); 2] {
@@ -515,7 +527,7 @@ pub fn graph_scores(p: &Prepared, sharp: &[bool], consolidated: &[[f32; 3]], see
         ]
     };
     let [a, b] = one(pick(consolidated, sharp));
-    let [c, d] = one(pick(&moved, &p.truth.sharp));
+    let [c, d] = one(p.true_consolidated_sharp());
     [a, b, c, d]
 }
 
@@ -826,13 +838,11 @@ pub fn extraction_scores(
     let pick = |pos: &[[f32; 3]], lab: &[bool]| -> Vec<[f32; 3]> {
         pos.iter().zip(lab).filter(|(_, s)| **s).map(|(q, _)| *q).collect()
     };
-    let moved: Vec<[f32; 3]> =
-        p.points.iter().zip(&p.truth.displacement).map(|(q, d)| [q[0] + d[0], q[1] + d[1], q[2] + d[2]]).collect();
     let sources = [
         pick(&p.points, &p.truth.sharp),
         pick(&p.points, sharp),
         pick(consolidated, sharp),
-        pick(&moved, &p.truth.sharp),
+        p.true_consolidated_sharp(),
     ];
     let params = ExtractParams { seed, ..Default::default() };
     sources.map(|pts| {

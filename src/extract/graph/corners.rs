@@ -457,6 +457,78 @@ fn similarity(p0: V3, p1: V3, q0: V3, q1: V3) -> impl Fn(V3) -> V3 + Copy {
     move |x: V3| q0 + rot * (x - p0) * s
 }
 
+/// How far an open end runs on over the points that no crease took: along the end's own
+/// line or circle, within `tol` of it, with no gap along it over `gap`, by at most `cap`.
+/// A chain stops where a corner's junction zone starts (its points link nothing), and where
+/// the other creases of that corner were not found, nothing else takes the end there.
+fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64) -> Option<SharpCurve> {
+    // Distances along the end's continuation of the free points near it, ascending.
+    let mut along: Vec<f64> = match c {
+        SharpCurve::Segment(s) => {
+            let (e, o) = if side == 0 { (s.a, s.b) } else { (s.b, s.a) };
+            let u = (e - o).try_normalize(0.0)?;
+            free.iter()
+                .filter_map(|p| {
+                    let t = (p - e).dot(&u);
+                    (t > 0.0 && t <= cap && (p - e - u * t).norm() <= tol).then_some(t)
+                })
+                .collect()
+        }
+        SharpCurve::Circle(a) if a.sweep < std::f64::consts::TAU => {
+            let end = if side == 0 { a.start } else { a.start + a.sweep };
+            // Half the angle the arc leaves open, so that an end never runs into the other.
+            let room = 0.5 * (std::f64::consts::TAU - a.sweep) * a.radius;
+            free.iter()
+                .filter_map(|p| {
+                    let d = p - a.center;
+                    let (u, v) = (d.dot(&a.x_axis), d.dot(&a.y_axis));
+                    let off = (d - a.x_axis * u - a.y_axis * v).norm();
+                    let r = (u * u + v * v).sqrt();
+                    let turn = if side == 0 { end - v.atan2(u) } else { v.atan2(u) - end };
+                    let t = turn.rem_euclid(std::f64::consts::TAU) * a.radius;
+                    (t > 0.0 && t <= cap.min(room) && (r - a.radius).hypot(off) <= tol).then_some(t)
+                })
+                .collect()
+        }
+        _ => return None,
+    };
+    along.sort_by(f64::total_cmp);
+    let mut last = 0.0;
+    for t in along {
+        if t - last > gap {
+            break;
+        }
+        last = t;
+    }
+    if last <= 0.0 {
+        return None;
+    }
+    Some(match c {
+        SharpCurve::Segment(s) => {
+            let (e, o) = if side == 0 { (s.a, s.b) } else { (s.b, s.a) };
+            let x = e + (e - o).normalize() * last;
+            SharpCurve::Segment(if side == 0 { Segment { a: x, b: s.b } } else { Segment { a: s.a, b: x } })
+        }
+        SharpCurve::Circle(a) => {
+            let grow = last / a.radius;
+            let start = if side == 0 { a.start - grow } else { a.start };
+            SharpCurve::Circle(CircleArc { start, sweep: a.sweep + grow, ..*a })
+        }
+        _ => unreachable!("only segments and arcs run on"),
+    })
+}
+
+/// Every open end of a segment or arc run on over the free points ahead of it ([`run_on`]).
+pub(crate) fn run_on_open_ends(pieces: &mut [Piece], open: &[[bool; 2]], free: &[V3], tol: f64, gap: f64, cap: f64) {
+    for (p, o) in pieces.iter_mut().zip(open) {
+        for (side, &is_open) in o.iter().enumerate() {
+            if is_open && let Some(c) = run_on(&p.fit.curve, side, free, tol, gap, cap) {
+                p.fit.curve = c;
+            }
+        }
+    }
+}
+
 /// The curve with its ends moved exactly onto `targets` (`None`: the end stays): segments take
 /// the targets as ends; a clamped B-spline, as end poles; arcs and elliptic arcs move by the
 /// similarity that takes their ends to the targets (a free end stays where it is), which keeps
@@ -490,6 +562,27 @@ pub(crate) fn snapped(c: &SharpCurve, targets: [Option<V3>; 2]) -> SharpCurve {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_arc_runs_on_over_the_points_ahead_of_its_ends_only() {
+        // An arc of radius 0.5 over angles [0, 1]; free points on its circle over [1, 1.1]
+        // every 0.005 rad (0.0025 apart), then a gap of 0.1 rad (0.05, over the 0.025 allowed),
+        // then more points; points off the circle by 0.01 before its start. The end runs on to
+        // 1.1, the start stays.
+        let arc =
+            CircleArc { center: V3::zeros(), radius: 0.5, x_axis: V3::x(), y_axis: V3::y(), start: 0.0, sweep: 1.0 };
+        let at = |a: f64, r: f64| V3::new(r * a.cos(), r * a.sin(), 0.0);
+        let mut free: Vec<V3> = (1..=20).map(|k| at(1.0 + 0.005 * k as f64, 0.5)).collect();
+        free.extend((0..10).map(|k| at(1.2 + 0.005 * k as f64, 0.5)));
+        free.extend((1..=10).map(|k| at(-0.005 * k as f64, 0.51)));
+        let c = SharpCurve::Circle(arc);
+        let SharpCurve::Circle(end) = run_on(&c, 1, &free, 0.002, 0.025, 0.2).unwrap() else { panic!() };
+        assert!((end.start - 0.0).abs() < 1e-12 && (end.sweep - 1.1).abs() < 1e-9, "{end:?}");
+        assert!(run_on(&c, 0, &free, 0.002, 0.025, 0.2).is_none());
+        // Within a looser tolerance the start runs on too, by 0.05 rad.
+        let SharpCurve::Circle(start) = run_on(&c, 0, &free, 0.02, 0.025, 0.2).unwrap() else { panic!() };
+        assert!((start.start + 0.05).abs() < 1e-9 && (start.sweep - 1.05).abs() < 1e-9, "{start:?}");
+    }
 
     #[test]
     fn three_edges_of_a_box_corner_meet_at_the_corner() {

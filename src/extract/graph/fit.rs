@@ -503,10 +503,22 @@ fn oriented_frame(pts: &[V3], c: &V3, n: &V3) -> (V3, V3) {
     (x, y)
 }
 
+/// Largest circle radius or ellipse semi-axis, as a multiple of the points' extent. Over a
+/// circle that large the points bow from their chord by under a two-thousandth of their extent:
+/// a segment fits them as well with fewer parameters, and a near-infinite radius would make
+/// the curve's length (and every sampling of it) unbounded.
+const MAX_RADIUS_TO_EXTENT: f64 = 1e3;
+
+/// Largest distance of a point from the points' centroid.
+fn extent(pts: &[V3]) -> f64 {
+    let mean = pts.iter().sum::<V3>() / pts.len().max(1) as f64;
+    pts.iter().map(|p| (p - mean).norm()).fold(0.0, f64::max)
+}
+
 /// Geometric circle fit (plane by PCA, algebraic fit refined by Gauss–Newton); the arc spans
 /// the points' angles.
 fn fit_circle(pts: &[V3], closed: bool) -> Option<CircleArc> {
-    let (c, n, r) = crate::extract::fit_circle_parts(pts, f64::INFINITY)?;
+    let (c, n, r) = crate::extract::fit_circle_parts(pts, MAX_RADIUS_TO_EXTENT * extent(pts))?;
     let (x, y) = oriented_frame(pts, &c, &n);
     let ang = unwrapped_angles(pts, &c, &x, &y, |u, v| (u, v));
     let (start, sweep) = angular_range(&ang, closed);
@@ -560,6 +572,9 @@ fn fit_ellipse(pts: &[V3], circle: &CircleArc, closed: bool) -> Option<EllipseAr
     let xa = ax(major).normalize();
     let mut ya = n.cross(&xa);
     let (a, b) = (s[major], s[minor]);
+    if a > MAX_RADIUS_TO_EXTENT * extent(pts) {
+        return None;
+    }
     let shape = |p: f64, q: f64| (p / a, q / b);
     let ang = unwrapped_angles(pts, &center, &xa, &ya, shape);
     let flip = ang.last().copied().unwrap_or(0.0) < ang[0];
@@ -833,6 +848,24 @@ mod tests {
         let SharpCurve::Segment(s) = f.curve else { panic!("expected a segment, got {:?}", f.curve) };
         assert!((s.a - V3::new(0.0, 0.5, 0.0)).norm() < 0.02, "{:?}", s.a);
         assert!((s.b - V3::new(59.0 / 30.0, 0.5, 0.0)).norm() < 0.02, "{:?}", s.b);
+    }
+
+    #[test]
+    fn nearly_collinear_points_give_no_endless_circle() {
+        // Points on a unit segment that bow from it by 1e-9 (a circle of radius about 1e8
+        // through them): no circle or ellipse is fitted (a segment fits as well), and the
+        // best curve is the segment, of the points' length.
+        let pts: Vec<V3> = (0..40)
+            .map(|i| {
+                let x = i as f64 / 39.0;
+                V3::new(x, 1e-9 * x * (1.0 - x), 0.0)
+            })
+            .collect();
+        assert!(fit_circle(&pts, false).is_none());
+        let par: Vec<f64> = (0..40).map(|i| i as f64 / 39.0).collect();
+        let best = fit_best(&pts, &par, false, 1e-4).unwrap();
+        assert!(matches!(best.curve, SharpCurve::Segment(_)), "{:?}", best.curve);
+        assert!((best.curve.curve().length() - 1.0).abs() < 1e-6);
     }
 
     #[test]

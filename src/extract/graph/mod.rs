@@ -9,7 +9,8 @@
 //!    the least-squares meeting point of their end lines), open ends that point at a corner
 //!    joined to it, T-junctions (a segment or arc that another crease meets is split there), and
 //!    every end snapped onto its corner;
-//! 4. the points that no chain took (junction points) join the curve they lie on.
+//! 4. open ends of segments and arcs run on over the junction points ahead of them;
+//! 5. the points that no chain took (junction points) join the curve they lie on.
 //!
 //! All lengths default to multiples of the whole cloud's point spacing (median
 //! nearest-neighbour distance), so the defaults follow the sampling, not the shape:
@@ -299,7 +300,6 @@ fn assemble(mut pieces: Vec<Piece>, nodes: &[Node], pts: &[V3], tau: f64, radius
     for (p, t) in pieces.iter_mut().zip(&targets) {
         p.fit.curve = corners::snapped(&p.fit.curve, [t[0].map(|x| x.0), t[1].map(|x| x.0)]);
     }
-    // Points that no chain took join the crease they lie on (within the band tolerance).
     let mut assignment: Vec<Option<usize>> = vec![None; pts.len()];
     for (c, p) in pieces.iter().enumerate() {
         for &i in &p.members {
@@ -307,6 +307,15 @@ fn assemble(mut pieces: Vec<Piece>, nodes: &[Node], pts: &[V3], tau: f64, radius
         }
     }
     let tol = 2.0 * tau;
+    // Open ends run on over the junction points ahead of them.
+    let free: Vec<V3> = pts.iter().zip(&assignment).filter(|(_, a)| a.is_none()).map(|(p, _)| *p).collect();
+    let open: Vec<[bool; 2]> = targets
+        .iter()
+        .zip(&pieces)
+        .map(|(t, p)| [t[0].is_none(), t[1].is_none()].map(|o| o && corners::is_open(&p.fit.curve)))
+        .collect();
+    corners::run_on_open_ends(&mut pieces, &open, &free, tol, radius, reach);
+    // Points that no chain took join the crease they lie on (within the band tolerance).
     let samples: Vec<Vec<V3>> = pieces.iter().map(|p| p.fit.curve.curve().sample(radius)).collect();
     for i in 0..pts.len() {
         if assignment[i].is_some() {
@@ -679,6 +688,25 @@ mod tests {
             }
         }
         out
+    }
+
+    #[test]
+    fn an_open_end_runs_on_to_where_its_points_end() {
+        // An edge along x from the origin to 0.6 and a stub along y of 0.04, too short to be
+        // a crease: near the origin the points are junction points (two directions) and the
+        // edge's chain stops short, but its open end runs on over them to the origin. Every
+        // 0.0025 along the edge, as consolidated points crowd onto their crease.
+        let mut pts: Vec<[f32; 3]> = (0..=240).map(|i| [i as f32 * 0.0025, 0.0, 0.0]).collect();
+        pts.extend((1..=16).map(|i| [0.0, i as f32 * 0.0025, 0.0]));
+        let g = crease_graph(&pts, 0.01, &GraphParams::default());
+        assert_eq!(g.curves.len(), 1, "{:?}", g.curves);
+        let c = &g.curves[0];
+        assert_eq!(c.kind(), CurveKind::Segment);
+        assert_eq!(c.ends, [None, None]);
+        let (a, b) = (c.curve.curve().point(0.0), c.curve.curve().point(1.0));
+        let (near, far) = if a.x < b.x { (a, b) } else { (b, a) };
+        assert!(near.norm() < 0.005, "the end near the stub stops at {near:?}");
+        assert!((far - V3::new(0.6, 0.0, 0.0)).norm() < 0.005, "{far:?}");
     }
 
     #[test]
