@@ -83,6 +83,33 @@ pub(crate) fn chord_params(idx: &[usize], pts: &[V3]) -> Vec<f64> {
     par
 }
 
+/// Whether the end `(q, dq)` of another crease continues the arc `c` beyond its end `side`:
+/// `q` within [`RAY_MISS`] of `reach` of the arc's circle, at most `reach` along it past the
+/// end, and `dq` (pointing out of the other crease) within [`CONTINUE_DEG`] of opposite to the
+/// circle's direction there. Straight rays miss a curved crease's continuation: across a gap
+/// of 0.08 on a circle of radius 0.12 the two ends' directions are 39° from opposite.
+fn continues_along(c: &SharpCurve, side: usize, q: V3, dq: V3, reach: f64) -> bool {
+    let SharpCurve::Circle(a) = c else { return false };
+    if a.sweep >= std::f64::consts::TAU {
+        return false;
+    }
+    let w = q - a.center;
+    let (u, v) = (w.dot(&a.x_axis), w.dot(&a.y_axis));
+    let off = (w - a.x_axis * u - a.y_axis * v).norm();
+    if ((u * u + v * v).sqrt() - a.radius).hypot(off) > RAY_MISS * reach {
+        return false;
+    }
+    let end = if side == 0 { a.start } else { a.start + a.sweep };
+    let angle = v.atan2(u);
+    let turn = if side == 0 { end - angle } else { angle - end }.rem_euclid(std::f64::consts::TAU);
+    if turn * a.radius > reach || turn > std::f64::consts::TAU - a.sweep {
+        return false;
+    }
+    // The circle's direction at q, continuing away from the arc's end.
+    let tangent = (a.y_axis * angle.cos() - a.x_axis * angle.sin()) * if side == 0 { -1.0 } else { 1.0 };
+    dq.dot(&tangent) < -CONTINUE_DEG.to_radians().cos()
+}
+
 /// Merges creases that one gap or one mis-cut broke in two, and closes creases whose two ends
 /// meet, wherever the criterion prefers one curve to two (or a closed curve to an open one).
 pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach: f64) -> Vec<Piece> {
@@ -113,7 +140,12 @@ pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach
                         // Facing each other across the gap, not back to back (both ends of a
                         // short segment are near and opposite too).
                         let facing = (pb - pa).dot(&da) >= -1e-9 && (pa - pb).dot(&db) >= -1e-9;
-                        if d <= reach && facing && da.dot(&db) < -cos_cont {
+                        let straight = facing && da.dot(&db) < -cos_cont;
+                        let curved = || {
+                            continues_along(&pieces[a].fit.curve, sa, pb, db, reach)
+                                || continues_along(&pb_piece.fit.curve, sb, pa, da, reach)
+                        };
+                        if d <= reach && (straight || curved()) {
                             cands.push((d, a, sa, b, sb));
                         }
                     }

@@ -710,6 +710,28 @@ mod tests {
     }
 
     #[test]
+    fn a_sparse_hole_rim_with_two_gaps_is_one_circle() {
+        // A rim of radius 0.12 seen by a point every 0.015 of its length, but for two gaps of
+        // 0.08 and 0.06 (sparse sharp points leave such gaps): the two arcs between them lie on
+        // one circle and join into it, although across the wider gap their end directions are
+        // 38° from opposite.
+        let r = 0.12;
+        let len = std::f64::consts::TAU * r;
+        let mut s = 0.0;
+        let mut pts = Vec::new();
+        while s < len - 0.06 {
+            let a = s / r;
+            pts.push([(r * a.cos()) as f32, (r * a.sin()) as f32, 0.0]);
+            s += if (0.25..0.26).contains(&s) { 0.08 } else { 0.015 };
+        }
+        let g = crease_graph(&pts, 0.014, &GraphParams::default());
+        let kinds: Vec<CurveKind> = g.curves.iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds, [CurveKind::Circle], "{:?}", g.curves);
+        let SharpCurve::Circle(c) = &g.curves[0].curve else { unreachable!() };
+        assert!(c.center.norm() < 1e-6 && (c.radius - r).abs() < 1e-6, "{c:?}");
+    }
+
+    #[test]
     fn a_crease_with_a_gap_is_one_curve() {
         // A gap of 0.08 between the nearest points of one edge, wider than the link radius
         // (0.05 here) and narrower than the bridge (two link radii): twelve segments, the
