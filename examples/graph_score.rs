@@ -17,6 +17,7 @@ use sfcnet::extract::graph::score::{CORNER_TOLERANCE, CURVE_TOLERANCE, GraphScor
 use sfcnet::extract::graph::{GraphParams, crease_graph, point_spacing};
 use sfcnet::groundtruth::abc::{find_models, load};
 
+/// The points cached at `path`, or `make`'s, written there for the next run.
 fn cached(
     path: &PathBuf,
     make: impl FnOnce() -> Result<Vec<[f32; 3]>, Box<dyn std::error::Error>>,
@@ -33,6 +34,7 @@ fn cached(
     Ok(pts)
 }
 
+/// One table row of `s`'s measures.
 fn row(name: &str, s: &GraphScore, ms: f64) {
     let f = |v: Option<f64>| v.map_or("–".into(), |x| format!("{:.1}", 100.0 * x));
     println!(
@@ -46,6 +48,7 @@ fn row(name: &str, s: &GraphScore, ms: f64) {
     );
 }
 
+/// Scores the graph on both point sources of the first COUNT models of DIR.
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let [dir, count, ..] = args.as_slice() else {

@@ -83,11 +83,20 @@ pub(crate) fn chord_params(idx: &[usize], pts: &[V3]) -> Vec<f64> {
     par
 }
 
-/// Whether the end `(q, dq)` of another crease continues the arc `c` beyond its end `side`:
-/// `q` within [`RAY_MISS`] of `reach` of the arc's circle, at most `reach` along it past the
-/// end, and `dq` (pointing out of the other crease) within [`CONTINUE_DEG`] of opposite to the
-/// circle's direction there. Straight rays miss a curved crease's continuation: across a gap
-/// of 0.08 on a circle of radius 0.12 the two ends' directions are 39° from opposite.
+/// Least sweep of an arc (radians) that may close on itself along its circle: three quarters
+/// of a turn.
+const CLOSE_SWEEP: f64 = 1.5 * std::f64::consts::PI;
+
+/// An arc's sweep (0 for other curves).
+fn sweep_of(c: &SharpCurve) -> f64 {
+    if let SharpCurve::Circle(a) = c { a.sweep } else { 0.0 }
+}
+
+/// Whether the end `(q, dq)` of a crease continues the arc `c` beyond its end `side`: `q`
+/// within [`RAY_MISS`] of `reach` of the arc's circle, at most `reach` along it past the end,
+/// and `dq` (pointing out of that crease) within [`CONTINUE_DEG`] of opposite to the circle's
+/// direction there. Straight rays miss a curved crease's continuation: across a gap of 0.08 on
+/// a circle of radius 0.12 the two ends' directions are 38° from opposite.
 fn continues_along(c: &SharpCurve, side: usize, q: V3, dq: V3, reach: f64) -> bool {
     let SharpCurve::Circle(a) = c else { return false };
     if a.sweep >= std::f64::consts::TAU {
@@ -141,9 +150,13 @@ pub(crate) fn merge_broken(mut pieces: Vec<Piece>, pts: &[V3], sigma: f64, reach
                         // short segment are near and opposite too).
                         let facing = (pb - pa).dot(&da) >= -1e-9 && (pa - pb).dot(&db) >= -1e-9;
                         let straight = facing && da.dot(&db) < -cos_cont;
+                        // One arc closing on itself only when it goes most of the way round:
+                        // its own far end always lies on its circle, and a fillet's quarter
+                        // turn is no rim.
                         let curved = || {
-                            continues_along(&pieces[a].fit.curve, sa, pb, db, reach)
-                                || continues_along(&pb_piece.fit.curve, sb, pa, da, reach)
+                            (a != b || sweep_of(&pieces[a].fit.curve) >= CLOSE_SWEEP)
+                                && (continues_along(&pieces[a].fit.curve, sa, pb, db, reach)
+                                    || continues_along(&pb_piece.fit.curve, sb, pa, da, reach))
                         };
                         if d <= reach && (straight || curved()) {
                             cands.push((d, a, sa, b, sb));
@@ -489,16 +502,17 @@ fn similarity(p0: V3, p1: V3, q0: V3, q1: V3) -> impl Fn(V3) -> V3 + Copy {
     move |x: V3| q0 + rot * (x - p0) * s
 }
 
-/// How far an open end runs on over the points that no crease took: along the end's own
-/// line or circle, within `tol` of it, with no gap along it over `gap`, by at most `cap`.
-/// A chain stops where a corner's junction zone starts (its points link nothing), and where
-/// the other creases of that corner were not found, nothing else takes the end there.
-fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64) -> Option<SharpCurve> {
+/// How far (along the curve) an open end runs on over the points that no crease took: along
+/// the end's own line or circle, within `tol` of it, with no gap along it over `gap`, by at
+/// most `cap`; 0 for other curve types. A chain ends where a corner's junction zone starts, and
+/// where the other creases of that corner were not found, nothing else takes the end to where
+/// its points end.
+fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64) -> f64 {
     // Distances along the end's continuation of the free points near it, ascending.
     let mut along: Vec<f64> = match c {
         SharpCurve::Segment(s) => {
             let (e, o) = if side == 0 { (s.a, s.b) } else { (s.b, s.a) };
-            let u = (e - o).try_normalize(0.0)?;
+            let Some(u) = (e - o).try_normalize(0.0) else { return 0.0 };
             free.iter()
                 .filter_map(|p| {
                     let t = (p - e).dot(&u);
@@ -508,7 +522,7 @@ fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64
         }
         SharpCurve::Circle(a) if a.sweep < std::f64::consts::TAU => {
             let end = if side == 0 { a.start } else { a.start + a.sweep };
-            // Half the angle the arc leaves open, so that an end never runs into the other.
+            // Half the angle the arc leaves open, so that its two ends never run into each other.
             let room = 0.5 * (std::f64::consts::TAU - a.sweep) * a.radius;
             free.iter()
                 .filter_map(|p| {
@@ -522,7 +536,7 @@ fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64
                 })
                 .collect()
         }
-        _ => return None,
+        _ => return 0.0,
     };
     along.sort_by(f64::total_cmp);
     let mut last = 0.0;
@@ -532,31 +546,33 @@ fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64
         }
         last = t;
     }
-    if last <= 0.0 {
-        return None;
-    }
-    Some(match c {
-        SharpCurve::Segment(s) => {
-            let (e, o) = if side == 0 { (s.a, s.b) } else { (s.b, s.a) };
-            let x = e + (e - o).normalize() * last;
-            SharpCurve::Segment(if side == 0 { Segment { a: x, b: s.b } } else { Segment { a: s.a, b: x } })
-        }
-        SharpCurve::Circle(a) => {
-            let grow = last / a.radius;
-            let start = if side == 0 { a.start - grow } else { a.start };
-            SharpCurve::Circle(CircleArc { start, sweep: a.sweep + grow, ..*a })
-        }
-        _ => unreachable!("only segments and arcs run on"),
-    })
+    last
 }
 
-/// Every open end of a segment or arc run on over the free points ahead of it ([`run_on`]).
+/// A segment or arc lengthened by `by[0]` before its start and `by[1]` past its end (along
+/// the curve); other types unchanged.
+fn lengthened(c: &SharpCurve, by: [f64; 2]) -> SharpCurve {
+    match c {
+        SharpCurve::Segment(s) => match (s.b - s.a).try_normalize(0.0) {
+            Some(u) => SharpCurve::Segment(Segment { a: s.a - u * by[0], b: s.b + u * by[1] }),
+            None => c.clone(),
+        },
+        SharpCurve::Circle(a) if a.radius > 0.0 => SharpCurve::Circle(CircleArc {
+            start: a.start - by[0] / a.radius,
+            sweep: a.sweep + (by[0] + by[1]) / a.radius,
+            ..*a
+        }),
+        _ => c.clone(),
+    }
+}
+
+/// Every open end of a segment or arc run on over the free points ahead of it ([`run_on`]),
+/// both ends measured on the curve as it was.
 pub(crate) fn run_on_open_ends(pieces: &mut [Piece], open: &[[bool; 2]], free: &[V3], tol: f64, gap: f64, cap: f64) {
     for (p, o) in pieces.iter_mut().zip(open) {
-        for (side, &is_open) in o.iter().enumerate() {
-            if is_open && let Some(c) = run_on(&p.fit.curve, side, free, tol, gap, cap) {
-                p.fit.curve = c;
-            }
+        let by = [0, 1].map(|side| if o[side] { run_on(&p.fit.curve, side, free, tol, gap, cap) } else { 0.0 });
+        if by != [0.0, 0.0] {
+            p.fit.curve = lengthened(&p.fit.curve, by);
         }
     }
 }
@@ -599,8 +615,8 @@ mod tests {
     fn an_arc_runs_on_over_the_points_ahead_of_its_ends_only() {
         // An arc of radius 0.5 over angles [0, 1]; free points on its circle over [1, 1.1]
         // every 0.005 rad (0.0025 apart), then a gap of 0.1 rad (0.05, over the 0.025 allowed),
-        // then more points; points off the circle by 0.01 before its start. The end runs on to
-        // 1.1, the start stays.
+        // then more points; points off the circle by 0.01 before its start. The end runs on by
+        // 0.1 rad (0.05 along the arc) to 1.1, the start stays.
         let arc =
             CircleArc { center: V3::zeros(), radius: 0.5, x_axis: V3::x(), y_axis: V3::y(), start: 0.0, sweep: 1.0 };
         let at = |a: f64, r: f64| V3::new(r * a.cos(), r * a.sin(), 0.0);
@@ -608,12 +624,13 @@ mod tests {
         free.extend((0..10).map(|k| at(1.2 + 0.005 * k as f64, 0.5)));
         free.extend((1..=10).map(|k| at(-0.005 * k as f64, 0.51)));
         let c = SharpCurve::Circle(arc);
-        let SharpCurve::Circle(end) = run_on(&c, 1, &free, 0.002, 0.025, 0.2).unwrap() else { panic!() };
-        assert!((end.start - 0.0).abs() < 1e-12 && (end.sweep - 1.1).abs() < 1e-9, "{end:?}");
-        assert!(run_on(&c, 0, &free, 0.002, 0.025, 0.2).is_none());
-        // Within a looser tolerance the start runs on too, by 0.05 rad.
-        let SharpCurve::Circle(start) = run_on(&c, 0, &free, 0.02, 0.025, 0.2).unwrap() else { panic!() };
-        assert!((start.start + 0.05).abs() < 1e-9 && (start.sweep - 1.05).abs() < 1e-9, "{start:?}");
+        assert!((run_on(&c, 1, &free, 0.002, 0.025, 0.2) - 0.05).abs() < 1e-9);
+        assert_eq!(run_on(&c, 0, &free, 0.002, 0.025, 0.2), 0.0);
+        // Within a looser tolerance the start runs on too, by 0.05 rad (0.025 along the arc).
+        let back = run_on(&c, 0, &free, 0.02, 0.025, 0.2);
+        assert!((back - 0.025).abs() < 1e-9, "{back}");
+        let SharpCurve::Circle(both) = lengthened(&c, [back, 0.05]) else { panic!() };
+        assert!((both.start + 0.05).abs() < 1e-9 && (both.sweep - 1.15).abs() < 1e-9, "{both:?}");
     }
 
     #[test]

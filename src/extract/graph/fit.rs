@@ -852,7 +852,7 @@ mod tests {
 
     #[test]
     fn nearly_collinear_points_give_no_endless_circle() {
-        // Points on a unit segment that bow from it by 1e-9 (a circle of radius about 1e8
+        // Points on a unit segment that bow from it by 1e-9 (a circle of radius about 5e8
         // through them): no circle or ellipse is fitted (a segment fits as well), and the
         // best curve is the segment, of the points' length.
         let pts: Vec<V3> = (0..40)

@@ -307,7 +307,8 @@ fn assemble(mut pieces: Vec<Piece>, nodes: &[Node], pts: &[V3], tau: f64, radius
         }
     }
     let tol = 2.0 * tau;
-    // Open ends run on over the junction points ahead of them.
+    // Open ends run on over the junction points ahead of them: where a corner's other creases
+    // were not found, no corner takes the end to where its points end.
     let free: Vec<V3> = pts.iter().zip(&assignment).filter(|(_, a)| a.is_none()).map(|(p, _)| *p).collect();
     let open: Vec<[bool; 2]> = targets
         .iter()
@@ -694,7 +695,7 @@ mod tests {
     fn an_open_end_runs_on_to_where_its_points_end() {
         // An edge along x from the origin to 0.6 and a stub along y of 0.04, too short to be
         // a crease: near the origin the points are junction points (two directions) and the
-        // edge's chain stops short, but its open end runs on over them to the origin. Every
+        // edge's chain ends short of it, but its open end runs on over them to the origin. Every
         // 0.0025 along the edge, as consolidated points crowd onto their crease.
         let mut pts: Vec<[f32; 3]> = (0..=240).map(|i| [i as f32 * 0.0025, 0.0, 0.0]).collect();
         pts.extend((1..=16).map(|i| [0.0, i as f32 * 0.0025, 0.0]));
@@ -705,14 +706,14 @@ mod tests {
         assert_eq!(c.ends, [None, None]);
         let (a, b) = (c.curve.curve().point(0.0), c.curve.curve().point(1.0));
         let (near, far) = if a.x < b.x { (a, b) } else { (b, a) };
-        assert!(near.norm() < 0.005, "the end near the stub stops at {near:?}");
+        assert!(near.norm() < 0.005, "the end near the stub is at {near:?}");
         assert!((far - V3::new(0.6, 0.0, 0.0)).norm() < 0.005, "{far:?}");
     }
 
     #[test]
     fn a_sparse_hole_rim_with_two_gaps_is_one_circle() {
         // A rim of radius 0.12 seen by a point every 0.015 of its length, but for two gaps of
-        // 0.08 and 0.06 (sparse sharp points leave such gaps): the two arcs between them lie on
+        // 0.08 and about 0.07 (sparse sharp points leave such gaps): the two arcs between them lie on
         // one circle and join into it, although across the wider gap their end directions are
         // 38° from opposite.
         let r = 0.12;
@@ -729,6 +730,25 @@ mod tests {
         assert_eq!(kinds, [CurveKind::Circle], "{:?}", g.curves);
         let SharpCurve::Circle(c) = &g.curves[0].curve else { unreachable!() };
         assert!(c.center.norm() < 1e-6 && (c.radius - r).abs() < 1e-6, "{c:?}");
+    }
+
+    #[test]
+    fn a_half_circle_stays_open() {
+        // A half circle of radius 0.03 (a groove's end, a rounded slot's end), a point every
+        // 0.0025: its ends are 0.06 apart and its missing half 0.094 long, both within the
+        // merge's reach (0.1 here), yet a crease that goes only half way round is no rim.
+        let r = 0.03;
+        let pts: Vec<[f32; 3]> = (0..=37)
+            .map(|i| {
+                let a = std::f64::consts::PI * i as f64 / 37.0;
+                [(r * a.cos()) as f32, (r * a.sin()) as f32, 0.0]
+            })
+            .collect();
+        let g = crease_graph(&pts, 0.01, &GraphParams::default());
+        let kinds: Vec<CurveKind> = g.curves.iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds, [CurveKind::Arc], "{:?}", g.curves);
+        let SharpCurve::Circle(c) = &g.curves[0].curve else { unreachable!() };
+        assert!((c.sweep - std::f64::consts::PI).abs() < 0.05, "{c:?}");
     }
 
     #[test]
