@@ -92,6 +92,15 @@ fn sweep_of(c: &SharpCurve) -> f64 {
     if let SharpCurve::Circle(a) = c { a.sweep } else { 0.0 }
 }
 
+/// A point's angle about an arc's circle (from `x_axis` towards `y_axis`) and its distance to
+/// the whole circle.
+fn on_circle(a: &CircleArc, p: &V3) -> (f64, f64) {
+    let w = p - a.center;
+    let (u, v) = (w.dot(&a.x_axis), w.dot(&a.y_axis));
+    let off = (w - a.x_axis * u - a.y_axis * v).norm();
+    (v.atan2(u), (u.hypot(v) - a.radius).hypot(off))
+}
+
 /// Whether the end `(q, dq)` of a crease continues the arc `c` beyond its end `side`: `q`
 /// within [`RAY_MISS`] of `reach` of the arc's circle, at most `reach` along it past the end,
 /// and `dq` (pointing out of that crease) within [`CONTINUE_DEG`] of opposite to the circle's
@@ -102,14 +111,11 @@ fn continues_along(c: &SharpCurve, side: usize, q: V3, dq: V3, reach: f64) -> bo
     if a.sweep >= std::f64::consts::TAU {
         return false;
     }
-    let w = q - a.center;
-    let (u, v) = (w.dot(&a.x_axis), w.dot(&a.y_axis));
-    let off = (w - a.x_axis * u - a.y_axis * v).norm();
-    if ((u * u + v * v).sqrt() - a.radius).hypot(off) > RAY_MISS * reach {
+    let (angle, off) = on_circle(a, &q);
+    if off > RAY_MISS * reach {
         return false;
     }
     let end = if side == 0 { a.start } else { a.start + a.sweep };
-    let angle = v.atan2(u);
     let turn = if side == 0 { end - angle } else { angle - end }.rem_euclid(std::f64::consts::TAU);
     if turn * a.radius > reach || turn > std::f64::consts::TAU - a.sweep {
         return false;
@@ -526,13 +532,10 @@ fn run_on(c: &SharpCurve, side: usize, free: &[V3], tol: f64, gap: f64, cap: f64
             let room = 0.5 * (std::f64::consts::TAU - a.sweep) * a.radius;
             free.iter()
                 .filter_map(|p| {
-                    let d = p - a.center;
-                    let (u, v) = (d.dot(&a.x_axis), d.dot(&a.y_axis));
-                    let off = (d - a.x_axis * u - a.y_axis * v).norm();
-                    let r = (u * u + v * v).sqrt();
-                    let turn = if side == 0 { end - v.atan2(u) } else { v.atan2(u) - end };
+                    let (angle, off) = on_circle(a, p);
+                    let turn = if side == 0 { end - angle } else { angle - end };
                     let t = turn.rem_euclid(std::f64::consts::TAU) * a.radius;
-                    (t > 0.0 && t <= cap.min(room) && (r - a.radius).hypot(off) <= tol).then_some(t)
+                    (t > 0.0 && t <= cap.min(room) && off <= tol).then_some(t)
                 })
                 .collect()
         }
