@@ -50,9 +50,15 @@ pub struct TrainArgs {
     /// Validation models used per epoch.
     #[arg(long, default_value_t = 40)]
     val_models: usize,
-    /// Largest per-cloud noise half-width (drawn uniformly from [0, this]).
+    /// Largest per-cloud noise half-width (drawn uniformly from [--noise-min, this]).
     #[arg(long, default_value_t = 0.02)]
     noise_max: f32,
+    /// Smallest per-cloud noise half-width.
+    #[arg(long, default_value_t = 0.0)]
+    noise_min: f32,
+    /// Noise half-width of the validation clouds.
+    #[arg(long, default_value_t = 0.01)]
+    val_noise: f32,
     /// Share of the training clouds taken by the virtual scanner instead of area-uniform
     /// sampling (0 to 1; see `sfcnet::groundtruth::scan`).
     #[arg(long, default_value_t = 0.0)]
@@ -168,7 +174,15 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.seed = a.seed;
     cfg.max_models = a.max_models;
     cfg.val_models = a.val_models;
+    if !(0.0 <= a.noise_min && a.noise_min <= a.noise_max) {
+        return Err(format!("--noise-min {} --noise-max {}: need 0 <= min <= max", a.noise_min, a.noise_max));
+    }
+    if !a.val_noise.is_finite() || a.val_noise < 0.0 {
+        return Err(format!("--val-noise {}: need a half-width of 0 or more", a.val_noise));
+    }
     cfg.noise_max = a.noise_max;
+    cfg.noise_min = a.noise_min;
+    cfg.val_noise = a.val_noise;
     if !(0.0..=1.0).contains(&a.scan_share) {
         return Err(format!("--scan-share {}: need a share between 0 and 1", a.scan_share));
     }

@@ -54,8 +54,17 @@ pub struct TrainConfig {
     /// Points sampled per training cloud, drawn uniformly in this range (varied so that the
     /// query layer sees several densities over one subsample).
     pub points: (usize, usize),
-    /// Noise half-width, drawn per cloud uniformly in `[0, noise_max]` (normalised frame).
+    /// Noise half-width, drawn per cloud uniformly in `[noise_min, noise_max]` (normalised
+    /// frame).
     pub noise_max: f32,
+    /// Smallest noise half-width drawn (0 by default; a model for heavy noise starts higher).
+    /// Files written before the field existed have 0.
+    #[serde(default)]
+    pub noise_min: f32,
+    /// Noise half-width of the validation clouds (the evaluation's default, 0.01, unless the
+    /// run targets another level). Files written before the field existed have 0.01.
+    #[serde(default = "default_val_noise")]
+    pub val_noise: f32,
     /// Label threshold of the oracle.
     pub d_max: f32,
     /// At most this many subsample points per step; larger clouds are cropped to a ball.
@@ -117,6 +126,10 @@ fn one_view() -> usize {
     1
 }
 
+fn default_val_noise() -> f32 {
+    EvalParams::default().noise
+}
+
 impl TrainConfig {
     /// Documented defaults for a model.
     pub fn new(model: ModelConfig) -> TrainConfig {
@@ -129,6 +142,8 @@ impl TrainConfig {
             schedule: Schedule::default(),
             points: (10_000, 20_000),
             noise_max: 0.02,
+            noise_min: 0.0,
+            val_noise: default_val_noise(),
             d_max: crate::groundtruth::oracle::DEFAULT_DMAX,
             crop: 6_000,
             seed: 1,
@@ -263,7 +278,7 @@ fn draw(item: &Item, cfg: &TrainConfig, seed: u64) -> (Vec<[f32; 3]>, Labels) {
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = rng.random_range(cfg.points.0..=cfg.points.1.max(cfg.points.0));
-    let noise = cfg.noise_max * rng.random::<f32>();
+    let noise = cfg.noise_min + (cfg.noise_max - cfg.noise_min) * rng.random::<f32>();
     // The draw is made only when scans are on, so that runs without them keep their stream.
     let scanned = (cfg.scan_share > 0.0 && rng.random::<f32>() < cfg.scan_share)
         .then(|| {
@@ -389,13 +404,14 @@ pub fn draw_cloud(
     draw(&item, cfg, seed)
 }
 
-/// Validation scores: `(F1 at 0.5, best F1, its threshold, PtF, Chamfer)` means over models.
+/// Validation scores at noise half-width `noise`: `(F1 at 0.5, best F1, its threshold, PtF, Chamfer)` means over models.
 pub fn validate(
     det: &LearnedDetector,
     val: &[(PathBuf, PathBuf)],
     d_max: f32,
+    noise: f32,
 ) -> Result<(f64, f64, f32, f64, f64), LearnedError> {
-    let params = EvalParams { d_max, ..EvalParams::default() };
+    let params = EvalParams { d_max, noise, ..EvalParams::default() };
     let thresholds: Vec<f32> = (2..=8).map(|i| i as f32 / 10.0).collect();
     let mut f1s = vec![Vec::new(); thresholds.len()];
     let mut dist = vec![(Vec::new(), Vec::new()); thresholds.len()];
@@ -562,7 +578,7 @@ fn epoch_row(
     let cfg = &st.config;
     let meta = ModelMeta { config: cfg.stored_model(), threshold: 0.5, training: serde_json::Value::Null };
     let det = LearnedDetector::new(net.valid(), meta, device.clone());
-    let (f1, f1b, thr, ptf, ch) = validate(&det, val_models, cfg.d_max)?;
+    let (f1, f1b, thr, ptf, ch) = validate(&det, val_models, cfg.d_max, cfg.val_noise)?;
     let n = st.sums[3].max(1.0);
     Ok(EpochRow {
         epoch: st.epoch + 1,
