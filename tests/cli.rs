@@ -582,11 +582,12 @@ fn train_takes_the_architecture_options_and_refuses_bad_ones() {
     assert_eq!((meta.config.voxel, meta.config.k_query, meta.config.widths), (0.05, 10, c.widths));
     // Out-of-range values are refused before any work, naming the option's field.
     let init = out.to_str().unwrap();
-    let bad: [(&[&str], &str); 10] = [
+    let bad: [(&[&str], &str); 11] = [
         (&["--voxel", "0"], "voxel"),
         (&["--noise-min", "0.05", "--noise-max", "0.02"], "--noise-min 0.05 --noise-max 0.02"),
         (&["--noise-min=-0.01"], "--noise-min -0.01"),
         (&["--val-noise=-1"], "--val-noise -1"),
+        (&["--noise-max", "inf"], "--noise-max inf"),
         (&["--backbone", "pcpnet", "--shape-features"], "shape features"),
         (&["--shape-features", "false", "--init", init], "cannot be removed"),
         (&["--k", "0"], "k = 0"),

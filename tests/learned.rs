@@ -673,6 +673,35 @@ fn focal_loss_is_recorded_and_changes_the_training() {
     }
 }
 
+#[test]
+fn a_noise_range_out_of_order_or_not_finite_is_refused() {
+    let dev = backends().remove(0);
+    type Set = fn(&mut sfcnet::detect::learned::train::TrainConfig);
+    let bad: [(Set, &str); 4] = [
+        (|c| (c.noise_min, c.noise_max) = (0.03, 0.02), "noise_min 0.03"),
+        (|c| c.noise_max = f32::INFINITY, "noise_max inf"),
+        (|c| c.noise_min = -0.01, "noise_min -0.01"),
+        (|c| c.val_noise = f32::NAN, "val_noise NaN"),
+    ];
+    for (set, name) in bad {
+        let d = tempfile::tempdir().unwrap();
+        let err = short_run_with(d.path(), None, false, &dev, set).unwrap_err().to_string();
+        assert!(err.contains(name), "{name}: {err}");
+    }
+}
+
+#[test]
+fn files_without_the_noise_range_read_as_before() {
+    // A configuration written before `noise_min` and `val_noise` existed.
+    use sfcnet::detect::learned::train::TrainConfig;
+    let cfg = TrainConfig::new(ModelConfig::new(Backbone::Dgcnn));
+    let mut v = serde_json::to_value(&cfg).unwrap();
+    let m = v.as_object_mut().unwrap();
+    assert!(m.remove("noise_min").is_some() && m.remove("val_noise").is_some());
+    let old: TrainConfig = serde_json::from_value(v).unwrap();
+    assert_eq!((old.noise_min, old.val_noise), (0.0, 0.01));
+}
+
 /// A noisy box `[-1,1]×[-0.8,0.8]×[-0.6,0.6]` (noise U(±0.01)) and each point's distance to the
 /// nearest box edge, by hand.
 fn noisy_box(n: usize, seed: u64) -> (Vec<[f32; 3]>, Vec<f32>) {

@@ -57,7 +57,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 0.0)]
     noise_min: f32,
     /// Noise half-width of the validation clouds.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = sfcnet::groundtruth::oracle::DEFAULT_NOISE)]
     val_noise: f32,
     /// Share of the training clouds taken by the virtual scanner instead of area-uniform
     /// sampling (0 to 1; see `sfcnet::groundtruth::scan`).
@@ -174,7 +174,10 @@ pub fn run(a: TrainArgs, quiet: bool) -> Result<(), String> {
     cfg.seed = a.seed;
     cfg.max_models = a.max_models;
     cfg.val_models = a.val_models;
-    if !(0.0 <= a.noise_min && a.noise_min <= a.noise_max) {
+    if !(a.noise_max.is_finite() && a.noise_max >= 0.0) {
+        return Err(format!("--noise-max {}: need a finite half-width of 0 or more", a.noise_max));
+    }
+    if !(a.noise_min.is_finite() && 0.0 <= a.noise_min && a.noise_min <= a.noise_max) {
         return Err(format!("--noise-min {} --noise-max {}: need 0 <= min <= max", a.noise_min, a.noise_max));
     }
     if !a.val_noise.is_finite() || a.val_noise < 0.0 {

@@ -404,7 +404,8 @@ pub fn draw_cloud(
     draw(&item, cfg, seed)
 }
 
-/// Validation scores at noise half-width `noise`: `(F1 at 0.5, best F1, its threshold, PtF, Chamfer)` means over models.
+/// Validation scores at noise half-width `noise`: `(F1 at 0.5, best F1, its threshold, PtF,
+/// Chamfer)` means over models.
 pub fn validate(
     det: &LearnedDetector,
     val: &[(PathBuf, PathBuf)],
@@ -444,6 +445,19 @@ pub fn validate(
     let means: Vec<f64> = f1s.iter().map(|v| mean(v)).collect();
     let best = (0..thresholds.len()).max_by(|&a, &b| means[a].total_cmp(&means[b])).unwrap_or(3);
     Ok((means[3], means[best], thresholds[best], mean(&dist[best].0), mean(&dist[best].1)))
+}
+
+/// The noise range must be finite with `0 <= noise_min <= noise_max`, and the validation noise
+/// finite and non-negative.
+fn check_noise(cfg: &TrainConfig) -> Result<(), LearnedError> {
+    let (lo, hi, val) = (cfg.noise_min, cfg.noise_max, cfg.val_noise);
+    if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi) {
+        return Err(LearnedError::Config(format!("noise_min {lo}, noise_max {hi}: need finite 0 <= min <= max")));
+    }
+    if !(val.is_finite() && val >= 0.0) {
+        return Err(LearnedError::Config(format!("val_noise {val}: need a finite half-width of 0 or more")));
+    }
+    Ok(())
 }
 
 /// Where a run reads and writes, and how far it goes this time.
@@ -624,6 +638,7 @@ fn start(
     if !(cfg.disp_band.is_finite() && cfg.disp_band > 0.0) {
         return Err(LearnedError::Config(format!("disp_band {} must be positive", cfg.disp_band)));
     }
+    check_noise(&cfg)?;
     let st = State {
         config: cfg.clone(),
         epoch: 0,
