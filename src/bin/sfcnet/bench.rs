@@ -18,8 +18,8 @@ struct Row {
 /// Median wall time in ms over `repeat` calls after one untimed call, and the peak heap bytes
 /// allocated above the starting level (MiB). The untimed call is there because a
 /// configuration's first calls pay for cold caches, thread pools and fresh pages: without it
-/// the first learned row timed (the default call) took 127.8 ms where the same computation timed later
-/// in the same run (`--thin 0` at 10k points) took 86.0.
+/// the first learned row timed (the default call) took 127.8 ms where the same computation
+/// timed later in the same run (`--thin 0` at 10k points) took 86.0.
 fn time<F: FnMut()>(repeat: usize, mut f: F) -> (f64, f64) {
     let base = crate::alloc::reset_peak();
     f();

@@ -127,7 +127,7 @@ fn one_view() -> usize {
 }
 
 fn default_val_noise() -> f32 {
-    EvalParams::default().noise
+    crate::groundtruth::oracle::DEFAULT_NOISE
 }
 
 impl TrainConfig {
