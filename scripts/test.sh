@@ -100,6 +100,24 @@ for name, got in (("C example", np.loadtxt(sys.argv[2])), ("C++ example", np.loa
         raise SystemExit(f"{name} disagrees with the CLI by {err}")
 PY
 
+# benches/by_family.py against means worked out by hand: two shafts and one part without a
+# family (written by the extruded-profile generator, grouped as "-").
+say "benches/by_family.py"
+fam=target/by_family
+rm -rf "$fam" && mkdir -p "$fam"
+printf '# generator: sfcnet-brepgen 1\n# family: shaft\ncurves: []\n' > "$fam/a_features.yml"
+cp "$fam/a_features.yml" "$fam/b_features.yml"
+printf 'curves: []\n' > "$fam/c_features.yml"
+cat > "$fam/run.json" <<JSON
+{"rows": [{"method": "learned", "shapes": [
+ {"model": "$fam/a.obj", "labels": {"recall": 0.5, "precision": 1.0, "f1": 0.6}, "ptf": 0.01},
+ {"model": "$fam/b.obj", "labels": {"recall": 0.7, "precision": 0.8, "f1": 0.8}, "ptf": 0.03},
+ {"model": "$fam/c.obj", "labels": {"recall": 0.9, "precision": 0.9, "f1": 0.9}, "ptf": null}]}]}
+JSON
+python3 benches/by_family.py "$fam/run.json" | tee "$fam/out.md"
+grep -q '^| shaft | 2 | 60.0 | 90.0 | 70.0 | 2.00 |$' "$fam/out.md" || { echo "by_family.py: wrong shaft row"; exit 1; }
+grep -q '^| - | 1 | 90.0 | 90.0 | 90.0 | – |$' "$fam/out.md" || { echo "by_family.py: wrong row without a family"; exit 1; }
+
 # The native tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Poisson
 # reconstruction is left out here: pcl::Poisson (uninstrumented libpcl_surface) frees memory
 # that the instrumented test allocated through Eigen's aligned allocator, which ASan reports as
