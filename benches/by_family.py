@@ -5,8 +5,8 @@ The B-rep generator (scripts/brepgen) writes each part's family (shaft, shell, f
 a `# family: NAME` comment at the top of its `_features.yml`; a split's mean F1 hides which
 kinds of part a model is weak on. Models without that comment (the extruded-profile generator,
 real ABC models) are grouped as `-`. Means over the parts of each family, as `sfcnet eval`
-averages over the parts of a split (PtF over the parts with a prediction, `–` where none
-has one); the first row of the run (its first `--method`) is used.
+averages over the parts of a split (PtF over the parts that have one, `–` where none has);
+the first row of the run (its first `--method`) is used.
 
 Usage: benches/by_family.py RUN.json [DATA_DIR]
   (DATA_DIR: where the `_features.yml` files are; default: beside each model's mesh)
@@ -21,7 +21,9 @@ import sys
 def family(mesh, data_dir):
     stem = os.path.splitext(os.path.basename(mesh))[0]
     folder = data_dir if data_dir else os.path.dirname(mesh)
-    path = os.path.join(folder, f"{stem}_features.yml")
+    # ABC's own names pair NAME_trimesh_K.obj with NAME_features_K.yml.
+    name = stem.replace("_trimesh_", "_features_") + ".yml" if "_trimesh_" in stem else f"{stem}_features.yml"
+    path = os.path.join(folder, name)
     try:
         with open(path) as fh:
             for line in fh:
@@ -30,7 +32,7 @@ def family(mesh, data_dir):
                 if line.startswith("# family:"):
                     return line.split(":", 1)[1].strip()
     except OSError:
-        pass
+        print(f"warning: {path} not found; {mesh} counted without a family", file=sys.stderr)
     return "-"
 
 

@@ -114,9 +114,14 @@ cat > "$fam/run.json" <<JSON
  {"model": "$fam/b.obj", "labels": {"recall": 0.7, "precision": 0.8, "f1": 0.8}, "ptf": 0.03},
  {"model": "$fam/c.obj", "labels": {"recall": 0.9, "precision": 0.9, "f1": 0.9}, "ptf": null}]}]}
 JSON
-python3 benches/by_family.py "$fam/run.json" | tee "$fam/out.md"
+PYTHONIOENCODING=utf-8 python3 benches/by_family.py "$fam/run.json" | tee "$fam/out.md"
 grep -q '^| shaft | 2 | 60.0 | 90.0 | 70.0 | 2.00 |$' "$fam/out.md" || { echo "by_family.py: wrong shaft row"; exit 1; }
 grep -q '^| - | 1 | 90.0 | 90.0 | 90.0 | – |$' "$fam/out.md" || { echo "by_family.py: wrong row without a family"; exit 1; }
+# And a real run's JSON, so that a renamed field of the report is caught: the three fixture
+# models carry no family.
+target/release/sfcnet -q eval --data tests/data/abc --points 3000 --method classic --json "$fam/real.json" > /dev/null
+PYTHONIOENCODING=utf-8 python3 benches/by_family.py "$fam/real.json" | tee "$fam/real.md"
+grep -q '^| - | 3 | ' "$fam/real.md" || { echo "by_family.py: the fixture run is not three parts without a family"; exit 1; }
 
 # The native tests again under AddressSanitizer and UndefinedBehaviorSanitizer. Poisson
 # reconstruction is left out here: pcl::Poisson (uninstrumented libpcl_surface) frees memory
