@@ -224,6 +224,40 @@ fn eval_prints_the_table_with_reference_rows_and_json() {
 }
 
 #[test]
+fn eval_sharp_flags_from_the_mesh_restore_a_wrong_flag() {
+    // The fixture cube with one of its 90° edges flagged smooth: with the file's flags the
+    // points near that edge are farther from every sharp curve, and with the flags re-derived
+    // from the mesh every count is the intact cube's again (same seed, same clouds).
+    let d = tempfile::tempdir().unwrap();
+    let (intact, broken) = (d.path().join("intact"), d.path().join("broken"));
+    for dir in [&intact, &broken] {
+        std::fs::create_dir(dir).unwrap();
+        std::fs::copy(format!("{ABC}/cube.obj"), dir.join("cube.obj")).unwrap();
+    }
+    let yml = std::fs::read_to_string(format!("{ABC}/cube_features.yml")).unwrap();
+    std::fs::write(intact.join("cube_features.yml"), &yml).unwrap();
+    let flipped = yml.replacen("sharp: true", "sharp: false", 1);
+    assert_ne!(flipped, yml);
+    std::fs::write(broken.join("cube_features.yml"), flipped).unwrap();
+    let counts = |dir: &std::path::Path, flags: &str| -> serde_json::Value {
+        let json = d.path().join(format!("{flags}.json"));
+        let o = sfcnet()
+            .args(["eval", "-q", "--points", "3000", "--method", "classic", "--sharp-flags", flags, "--data"])
+            .arg(dir)
+            .arg("--json")
+            .arg(&json)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        v["rows"][0]["by_distance"]["points"].clone()
+    };
+    let want = counts(&intact, "file");
+    assert_ne!(counts(&broken, "file"), want);
+    assert_eq!(counts(&broken, "mesh"), want);
+}
+
+#[test]
 fn eval_threshold_applies_to_the_learned_method() {
     // With the refinement off a point is sharp exactly when its probability exceeds the
     // threshold, so a lower threshold can only add detections: recall cannot fall and the

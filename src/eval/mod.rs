@@ -18,7 +18,7 @@ use serde::Serialize;
 use crate::detect::{DetectError, Detector, detect_cloud};
 use crate::eval::metrics::{CHAMFER_SPACING, LabelMetrics, chamfer, curve_samples, label_metrics, mean, ptf};
 use crate::extract::graph::score::GraphScore;
-use crate::groundtruth::abc::{AbcError, GroundTruth, load};
+use crate::groundtruth::abc::{AbcError, GroundTruth, SharpFlags, load_with};
 use crate::groundtruth::oracle::{CurveIndex, DEFAULT_DMAX, DEFAULT_NOISE, INDEX_SPACING, Labels, add_noise, label};
 use crate::groundtruth::sampling::sample_mesh;
 use crate::groundtruth::scan::{ScanError, ScanParams, scan_mesh};
@@ -82,6 +82,8 @@ pub struct EvalParams {
     pub max_models: Option<usize>,
     /// How the clouds are taken from the meshes.
     pub sampling: Sampling,
+    /// Where the curves' `sharp` labels come from (the features files' flags by default).
+    pub sharp_flags: SharpFlags,
 }
 
 /// How evaluation clouds are taken from the meshes.
@@ -106,6 +108,7 @@ impl Default for EvalParams {
             graph: false,
             max_models: None,
             sampling: Sampling::Uniform,
+            sharp_flags: SharpFlags::File,
         }
     }
 }
@@ -421,7 +424,7 @@ pub fn evaluate(
     let mut graph_rows: [(GraphScore, f64); 4] = Default::default();
     let mut unsupported = 0;
     for (i, (obj, yml)) in models.iter().enumerate() {
-        let gt = load(obj, yml)?;
+        let gt = load_with(obj, yml, params.sharp_flags)?;
         unsupported += gt.unsupported.len();
         let p = prepare(obj, &gt, i, params)?;
         for (m, det) in detectors.iter().enumerate() {

@@ -5,6 +5,8 @@ use std::path::PathBuf;
 use clap::Args;
 use sfcnet::detect::Detector;
 use sfcnet::eval::{EvalParams, Sampling, evaluate};
+use sfcnet::groundtruth::abc::SharpFlags;
+use sfcnet::groundtruth::abc::audit::AuditConfig;
 
 /// `--sampling`.
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -13,6 +15,16 @@ pub enum SamplingArg {
     Uniform,
     /// The virtual scanner.
     Scan,
+}
+
+/// `--sharp-flags`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+pub enum SharpFlagsArg {
+    /// The features files' `sharp` flags, as they are.
+    File,
+    /// Re-derived from each mesh: sharp when the dihedral angle measured along the curve
+    /// exceeds 30° (`sfcnet data check`'s measurement).
+    Mesh,
 }
 
 use crate::{Method, ModelArgs};
@@ -65,6 +77,11 @@ pub struct EvalArgs {
     /// Evaluate only the first N models.
     #[arg(long)]
     max_models: Option<usize>,
+    /// Where the curves' sharp labels come from: the features files' flags, or the dihedral
+    /// angle each mesh measures along the curve (sharp above 30°; a curve the mesh cannot
+    /// measure keeps its flag).
+    #[arg(long, value_enum, default_value = "file")]
+    sharp_flags: SharpFlagsArg,
     /// Also print the share of points predicted sharp by true distance to the curves (recall
     /// inside the band, false-positive rate outside), in units of d_max, and PtF split into
     /// true positives (raw and consolidated) and predictions without far false positives.
@@ -89,6 +106,10 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         sampling: match a.sampling {
             SamplingArg::Uniform => Sampling::Uniform,
             SamplingArg::Scan => Sampling::Scan(sfcnet::groundtruth::scan::ScanParams::default()),
+        },
+        sharp_flags: match a.sharp_flags {
+            SharpFlagsArg::File => SharpFlags::File,
+            SharpFlagsArg::Mesh => SharpFlags::MeshAngle(AuditConfig::default().sharp_deg),
         },
     };
     let n = sfcnet::groundtruth::abc::find_models(&a.data)

@@ -16,7 +16,7 @@
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
-use super::{AbcError, FeaturesFile};
+use super::{AbcError, FeaturesFile, RawCurve};
 use crate::geometry::mesh::TriMesh;
 use crate::io::read_mesh;
 
@@ -126,38 +126,37 @@ fn edge_map(m: &TriMesh) -> HashMap<(u32, u32), Vec<(usize, bool)>> {
     map
 }
 
-/// Audits one model given its mesh and features text.
-///
-/// # Errors
-/// [`AbcError`] when the YAML cannot be parsed or a curve names a vertex the mesh lacks.
-pub fn audit(mesh: &TriMesh, features_text: &str, features: &Path, cfg: &AuditConfig) -> Result<ModelAudit, AbcError> {
-    let file: FeaturesFile = serde_saphyr::from_str(features_text)
-        .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
-    let edges = edge_map(mesh);
-    let normals: Vec<Option<[f64; 3]>> = (0..mesh.triangles.len()).map(|t| normal(mesh, t)).collect();
-    let angle = |ts: &[(usize, bool)]| -> Option<f64> {
+/// A curve's mesh edges and the median dihedral angle along them.
+type CurveMeasure = (Vec<(u32, u32)>, Option<f64>);
+
+/// The mesh's edges with the triangles on each, and every triangle's normal: what the angle
+/// measurements read.
+struct Dihedrals {
+    edges: HashMap<(u32, u32), Vec<(usize, bool)>>,
+    normals: Vec<Option<[f64; 3]>>,
+}
+
+impl Dihedrals {
+    fn new(mesh: &TriMesh) -> Dihedrals {
+        Dihedrals { edges: edge_map(mesh), normals: (0..mesh.triangles.len()).map(|t| normal(mesh, t)).collect() }
+    }
+
+    /// The angle between the two triangles' normals on an edge (degrees), `None` unless the
+    /// edge has exactly two triangles, neither a sliver.
+    fn angle(&self, ts: &[(usize, bool)]) -> Option<f64> {
         match ts {
             [(a, _), (b, _)] => {
-                let (n, m) = (normals[*a]?, normals[*b]?);
+                let (n, m) = (self.normals[*a]?, self.normals[*b]?);
                 let d = (n[0] * m[0] + n[1] * m[1] + n[2] * m[2]).clamp(-1.0, 1.0);
                 Some(d.acos().to_degrees())
             }
             _ => None,
         }
-    };
-    let mut out = ModelAudit { triangles: mesh.triangles.len(), edges: edges.len(), ..Default::default() };
-    for ts in edges.values() {
-        match ts.len() {
-            1 => out.boundary_edges += 1,
-            2 if ts[0].1 == ts[1].1 => out.misoriented_edges += 1,
-            2 => out.sliver_edges += usize::from(angle(ts).is_none()),
-            _ => out.nonmanifold_edges += 1,
-        }
     }
-    let n = mesh.vertices.len();
-    let mut on_sharp: HashSet<(u32, u32)> = HashSet::new();
-    out.curves = file.curves.len();
-    for (index, raw) in file.curves.iter().enumerate() {
+
+    /// The mesh edges joining consecutive vertices of curve `index`, and the median of their
+    /// measured angles (`None` when none could be measured).
+    fn curve(&self, raw: &RawCurve, index: usize, features: &Path, n: usize) -> Result<CurveMeasure, AbcError> {
         let mut ids = Vec::with_capacity(raw.vert_indices.len());
         for &i in &raw.vert_indices {
             match usize::try_from(i).ok().filter(|&i| i < n) {
@@ -172,25 +171,63 @@ pub fn audit(mesh: &TriMesh, features_text: &str, features: &Path, cfg: &AuditCo
                 }
             }
         }
-        let mut angles: Vec<f64> = Vec::new();
+        let (mut keys, mut angles) = (Vec::new(), Vec::new());
         for w in ids.windows(2) {
             let k = key(w[0], w[1]);
-            if let Some(ts) = edges.get(&k) {
-                if raw.sharp {
-                    on_sharp.insert(k);
-                }
-                angles.extend(angle(ts));
+            if let Some(ts) = self.edges.get(&k) {
+                keys.push(k);
+                angles.extend(self.angle(ts));
             }
         }
+        angles.sort_by(f64::total_cmp);
+        Ok((keys, angles.get(angles.len() / 2).copied()))
+    }
+}
+
+/// The dihedral angle the mesh measures along each curve of `file` (degrees, in the file's
+/// order; see the module docs), `None` for a curve whose vertices form no measurable mesh edge.
+///
+/// # Errors
+/// [`AbcError::Curve`] for a vertex index outside the mesh.
+pub(super) fn measured_angles(
+    mesh: &TriMesh,
+    file: &FeaturesFile,
+    features: &Path,
+) -> Result<Vec<Option<f64>>, AbcError> {
+    let d = Dihedrals::new(mesh);
+    file.curves.iter().enumerate().map(|(i, raw)| Ok(d.curve(raw, i, features, mesh.vertices.len())?.1)).collect()
+}
+
+/// Audits one model given its mesh and features text.
+///
+/// # Errors
+/// [`AbcError`] when the YAML cannot be parsed or a curve names a vertex the mesh lacks.
+pub fn audit(mesh: &TriMesh, features_text: &str, features: &Path, cfg: &AuditConfig) -> Result<ModelAudit, AbcError> {
+    let file: FeaturesFile = serde_saphyr::from_str(features_text)
+        .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
+    let d = Dihedrals::new(mesh);
+    let mut out = ModelAudit { triangles: mesh.triangles.len(), edges: d.edges.len(), ..Default::default() };
+    for ts in d.edges.values() {
+        match ts.len() {
+            1 => out.boundary_edges += 1,
+            2 if ts[0].1 == ts[1].1 => out.misoriented_edges += 1,
+            2 => out.sliver_edges += usize::from(d.angle(ts).is_none()),
+            _ => out.nonmanifold_edges += 1,
+        }
+    }
+    let n = mesh.vertices.len();
+    let mut on_sharp: HashSet<(u32, u32)> = HashSet::new();
+    out.curves = file.curves.len();
+    for (index, raw) in file.curves.iter().enumerate() {
+        let (keys, median) = d.curve(raw, index, features, n)?;
         if raw.sharp {
             out.sharp_curves += 1;
+            on_sharp.extend(keys);
         }
-        if angles.is_empty() {
+        let Some(median) = median else {
             out.unmeasured_curves += 1;
             continue;
-        }
-        angles.sort_by(f64::total_cmp);
-        let median = angles[angles.len() / 2];
+        };
         let wrong =
             if raw.sharp { median < cfg.sharp_deg - cfg.slack_deg } else { median > cfg.sharp_deg + cfg.slack_deg };
         if wrong {
@@ -202,8 +239,8 @@ pub fn audit(mesh: &TriMesh, features_text: &str, features: &Path, cfg: &AuditCo
             });
         }
     }
-    for (k, ts) in &edges {
-        if angle(ts).is_some_and(|a| a > cfg.sharp_deg + cfg.slack_deg) {
+    for (k, ts) in &d.edges {
+        if d.angle(ts).is_some_and(|a| a > cfg.sharp_deg + cfg.slack_deg) {
             out.sharp_mesh_edges += 1;
             if !on_sharp.contains(k) {
                 out.sharp_mesh_edges_off_curve += 1;
@@ -265,6 +302,48 @@ mod tests {
         assert_eq!(wrong, vec![(10, false), (11, true)]);
         assert!((a.disagreements[0].measured_deg - 90.0).abs() < 1e-9);
         assert!(a.disagreements[1].measured_deg.abs() < 1e-9);
+    }
+
+    #[test]
+    fn labels_re_derived_from_the_mesh_follow_its_dihedral_angles() {
+        use super::super::{SharpFlags, from_parts_with};
+        // A cube's edges are 90° creases and its face diagonals 0°: edge (2,3) flagged smooth
+        // and the diagonal (0,3) flagged sharp are relabelled; the other 11 curves keep their
+        // flags. A threshold above 90° leaves nothing sharp.
+        let mut e: Vec<(u32, u32, bool)> = CUBE_EDGES[2..].iter().map(|&(a, b)| (a, b, true)).collect();
+        e.push((0, 1, true));
+        e.push((2, 3, false));
+        e.push((0, 3, true));
+        let f = features(&e);
+        let path = Path::new("cube.yml");
+        let ends = |c: &crate::geometry::curves::SharpCurve| {
+            let (a, b) = (c.curve().point(0.0), c.curve().point(1.0));
+            let v = |i: usize| {
+                let p = cube().vertices[i];
+                crate::geometry::curves::V3::new(p[0] as f64, p[1] as f64, p[2] as f64)
+            };
+            let at = |q: crate::geometry::curves::V3| (0..8).find(|&i| (v(i) - q).norm() < 1e-9);
+            let (i, j) = (at(a).unwrap(), at(b).unwrap());
+            (i.min(j), i.max(j))
+        };
+        let file = from_parts_with(cube(), &f, path, SharpFlags::File).unwrap();
+        assert_eq!((file.curves.len(), file.smooth.len()), (12, 1));
+        assert!(file.curves.iter().any(|c| ends(c) == (0, 3)));
+        assert_eq!(ends(&file.smooth[0]), (2, 3));
+        let mesh = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(30.0)).unwrap();
+        assert_eq!((mesh.curves.len(), mesh.smooth.len()), (12, 1));
+        let mut sharp: Vec<(usize, usize)> = mesh.curves.iter().map(ends).collect();
+        sharp.sort_unstable();
+        let mut cube_edges: Vec<(usize, usize)> = CUBE_EDGES.iter().map(|&(a, b)| (a as usize, b as usize)).collect();
+        cube_edges.sort_unstable();
+        assert_eq!(sharp, cube_edges);
+        assert_eq!(ends(&mesh.smooth[0]), (0, 3));
+        let none = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(95.0)).unwrap();
+        assert_eq!((none.curves.len(), none.smooth.len()), (0, 13));
+        for bad in [f64::NAN, -1.0, 180.0] {
+            let e = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(bad)).unwrap_err();
+            assert!(e.to_string().contains("cube.yml") && e.to_string().contains("degrees"), "{e}");
+        }
     }
 
     #[test]

@@ -127,15 +127,37 @@ struct RawCurve {
     periodic: bool,
 }
 
+/// Where the `sharp` label of each curve comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub enum SharpFlags {
+    /// The features file's `sharp` flags, as they are.
+    #[default]
+    File,
+    /// Re-derived from the mesh: a curve is sharp when the dihedral angle the mesh measures
+    /// along it ([`audit`]'s median over the curve's mesh edges) exceeds this many degrees; a
+    /// curve whose vertices form no measurable mesh edge keeps its flag. Why: ABC's flags are
+    /// not all right (creases under 30° flagged sharp, a few 45° creases flagged smooth), and a
+    /// score against labels from the geometry itself says how much of an error is the flags'.
+    MeshAngle(f64),
+}
+
 /// Reads a model from its OBJ and features YAML.
 ///
 /// # Errors
 /// [`AbcError`] naming the file and, for a malformed curve, its index.
 pub fn load(obj: &Path, features: &Path) -> Result<GroundTruth, AbcError> {
+    load_with(obj, features, SharpFlags::File)
+}
+
+/// [`load`], with the `sharp` labels taken as `flags` says.
+///
+/// # Errors
+/// As [`load`].
+pub fn load_with(obj: &Path, features: &Path, flags: SharpFlags) -> Result<GroundTruth, AbcError> {
     let mesh = read_mesh(obj)?;
     let text = std::fs::read_to_string(features)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
-    from_parts(mesh, &text, features)
+    from_parts_with(mesh, &text, features, flags)
 }
 
 /// The ground truth of `mesh` and the text of its features YAML (`features` names the file in
@@ -144,8 +166,31 @@ pub fn load(obj: &Path, features: &Path) -> Result<GroundTruth, AbcError> {
 /// # Errors
 /// As [`load`].
 pub fn from_parts(mesh: TriMesh, text: &str, features: &Path) -> Result<GroundTruth, AbcError> {
-    let file: FeaturesFile = serde_saphyr::from_str(text)
+    from_parts_with(mesh, text, features, SharpFlags::File)
+}
+
+/// [`from_parts`], with the `sharp` labels taken as `flags` says.
+///
+/// # Errors
+/// As [`load`]; for [`SharpFlags::MeshAngle`], also an angle that is not a finite number of
+/// degrees in [0, 180), and a vertex index outside the mesh in any curve, whatever its flag.
+pub fn from_parts_with(mesh: TriMesh, text: &str, features: &Path, flags: SharpFlags) -> Result<GroundTruth, AbcError> {
+    let mut file: FeaturesFile = serde_saphyr::from_str(text)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
+    if let SharpFlags::MeshAngle(deg) = flags {
+        if !(deg.is_finite() && (0.0..180.0).contains(&deg)) {
+            return Err(AbcError::Yaml {
+                path: features.to_path_buf(),
+                reason: format!("a sharpness angle of {deg} degrees is not in [0, 180)"),
+            });
+        }
+        let angles = audit::measured_angles(&mesh, &file, features)?;
+        for (raw, a) in file.curves.iter_mut().zip(angles) {
+            if let Some(a) = a {
+                raw.sharp = a > deg;
+            }
+        }
+    }
     let mut curves = Vec::new();
     let mut unsupported = Vec::new();
     let (mut smooth, mut smooth_skipped) = (Vec::new(), 0);
