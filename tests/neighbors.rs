@@ -49,6 +49,28 @@ fn knn_matches_brute_force_for_several_seeds_and_k() {
 }
 
 #[test]
+fn knn_within_a_ball_is_the_nearest_k_cut_to_the_ball() {
+    // Brute force: the k smallest squared distances, then only those inside the ball; k both
+    // above and below the ball's population, and a k larger than the cloud.
+    for seed in 0..3 {
+        let pts = random_points(1500, seed + 20);
+        let idx = NeighborIndex::new(&pts).unwrap();
+        for (k, r) in [(8, 0.1f32), (64, 0.1), (64, 0.3), (5000, 0.2)] {
+            for &q in random_points(40, seed + 200).iter().chain(pts.iter().step_by(97)) {
+                let mut expect = brute(&pts, q, k);
+                expect.retain(|&d| d <= r * r);
+                let got = idx.knn_within(&q, k, r * r);
+                let dist: Vec<f32> = got.iter().map(|&(_, d)| d).collect();
+                assert_eq!(dist, expect, "seed {seed} k {k} r {r}");
+                for &(j, dj) in &got {
+                    assert_eq!(d2(pts[j as usize], q), dj);
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn k_larger_than_the_cloud_returns_the_whole_cloud() {
     let pts = random_points(5, 9);
     let nb = NeighborIndex::new(&pts).unwrap().knn_all(50).unwrap();

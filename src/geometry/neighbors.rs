@@ -198,8 +198,9 @@ impl NeighborIndex {
     }
 
     /// The `k` nearest indexed points within squared distance `max_d2` of `q` (fewer when the
-    /// ball holds fewer), ordered as [`NeighborIndex::knn_one`].
-    fn knn_within(&self, q: &[f32; 3], k: usize, max_d2: f32) -> Vec<(u32, f32)> {
+    /// ball holds fewer), ordered as [`NeighborIndex::knn_one`]: the `k` nearest filtered to the
+    /// ball, found without walking the tree beyond it.
+    pub fn knn_within(&self, q: &[f32; 3], k: usize, max_d2: f32) -> Vec<(u32, f32)> {
         let Some(nz) = NonZeroUsize::new(k) else {
             return Vec::new();
         };

@@ -190,8 +190,8 @@ impl Creases {
         let lines: Vec<Line> = targets
             .par_iter()
             .map(|t| {
-                let near = index.knn_one(t, LINE_TARGETS).into_iter().filter(|&(_, d2)| d2 <= r2);
-                Line::fit(t, near.map(|(k, _)| &targets[k as usize]))
+                let near = index.knn_within(t, LINE_TARGETS, r2);
+                Line::fit(t, near.iter().map(|&(k, _)| &targets[k as usize]))
             })
             .collect();
         creases.lines = Some((index, lines));
@@ -219,8 +219,7 @@ impl Creases {
         if s <= settings.gate * self.threshold {
             return None;
         }
-        let near: Vec<u32> =
-            index.knn_one(q, settings.votes).into_iter().filter(|&(_, d2)| d2 <= r2).map(|(k, _)| k).collect();
+        let near: Vec<u32> = index.knn_within(q, settings.votes, r2).into_iter().map(|(k, _)| k).collect();
         if near.len() < settings.min_targets.min(settings.votes) {
             return None;
         }
