@@ -249,6 +249,8 @@ fn eval_sharp_flags_from_the_mesh_restore_a_wrong_flag() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let header = String::from_utf8_lossy(&o.stdout).lines().next().unwrap_or_default().to_string();
+        assert_eq!(header.contains("sharp labels from the meshes"), flags == "mesh", "{header}");
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
         v["rows"][0]["by_distance"]["points"].clone()
     };

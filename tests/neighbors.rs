@@ -51,15 +51,18 @@ fn knn_matches_brute_force_for_several_seeds_and_k() {
 #[test]
 fn knn_within_a_ball_is_the_nearest_k_cut_to_the_ball() {
     // Brute force: the k smallest squared distances, then only those inside the ball; k both
-    // above and below the ball's population, and a k larger than the cloud.
+    // above and below the ball's population (a ball of 0.3 holds about 21 of these points, one
+    // of 0.5 about 98, one of 0.6 about 170), and a k larger than the cloud.
+    let mut cut = false;
     for seed in 0..3 {
         let pts = random_points(1500, seed + 20);
         let idx = NeighborIndex::new(&pts).unwrap();
-        for (k, r) in [(8, 0.1f32), (64, 0.1), (64, 0.3), (5000, 0.2)] {
+        for (k, r) in [(8, 0.1f32), (8, 0.3), (16, 0.5), (64, 0.3), (64, 0.6), (5000, 0.2)] {
             for &q in random_points(40, seed + 200).iter().chain(pts.iter().step_by(97)) {
                 let mut expect = brute(&pts, q, k);
                 expect.retain(|&d| d <= r * r);
                 let got = idx.knn_within(&q, k, r * r);
+                cut |= got.len() == k;
                 let dist: Vec<f32> = got.iter().map(|&(_, d)| d).collect();
                 assert_eq!(dist, expect, "seed {seed} k {k} r {r}");
                 for &(j, dj) in &got {
@@ -68,6 +71,7 @@ fn knn_within_a_ball_is_the_nearest_k_cut_to_the_ball() {
             }
         }
     }
+    assert!(cut, "no case had more points in its ball than k");
 }
 
 #[test]

@@ -201,7 +201,8 @@ impl NeighborIndex {
     /// ball holds fewer), ordered as [`NeighborIndex::knn_one`]: the `k` nearest filtered to the
     /// ball, found without walking the tree beyond it.
     pub fn knn_within(&self, q: &[f32; 3], k: usize, max_d2: f32) -> Vec<(u32, f32)> {
-        let Some(nz) = NonZeroUsize::new(k) else {
+        // kiddo reserves room for `k` results up front.
+        let Some(nz) = NonZeroUsize::new(k.min(self.points.len())) else {
             return Vec::new();
         };
         let hits = self.tree.query(q).nearest_n::<SquaredEuclidean<f32>>(nz).within(max_d2).unsorted().execute();

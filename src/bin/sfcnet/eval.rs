@@ -120,7 +120,7 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
     let report = evaluate(&a.data, &detectors, &params, |i, _| pb.set_position(i as u64)).map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     println!(
-        "{} models, {} {} points each, noise {}, d_max {}, seed {}{}",
+        "{} models, {} {} points each, noise {}, d_max {}, seed {}{}{}",
         report.models,
         a.points,
         match a.sampling {
@@ -130,6 +130,10 @@ pub fn run(a: EvalArgs, quiet: bool) -> Result<(), String> {
         a.noise,
         a.dmax,
         a.seed,
+        match a.sharp_flags {
+            SharpFlagsArg::File => "",
+            SharpFlagsArg::Mesh => ", sharp labels from the meshes' dihedral angles",
+        },
         if report.unsupported_curves > 0 {
             format!(", {} unsupported curves skipped", report.unsupported_curves)
         } else {

@@ -137,8 +137,14 @@ struct Dihedrals {
 }
 
 impl Dihedrals {
-    fn new(mesh: &TriMesh) -> Dihedrals {
-        Dihedrals { edges: edge_map(mesh), normals: (0..mesh.triangles.len()).map(|t| normal(mesh, t)).collect() }
+    /// # Errors
+    /// [`AbcError::Triangle`] for a triangle naming a vertex outside the mesh.
+    fn new(mesh: &TriMesh) -> Result<Dihedrals, AbcError> {
+        let vertices = mesh.vertices.len();
+        if let Some(triangle) = mesh.triangles.iter().position(|t| t.iter().any(|&i| i as usize >= vertices)) {
+            return Err(AbcError::Triangle { triangle, vertices });
+        }
+        Ok(Dihedrals { edges: edge_map(mesh), normals: (0..mesh.triangles.len()).map(|t| normal(mesh, t)).collect() })
     }
 
     /// The angle between the two triangles' normals on an edge (degrees), `None` unless the
@@ -188,13 +194,13 @@ impl Dihedrals {
 /// order; see the module docs), `None` for a curve whose vertices form no measurable mesh edge.
 ///
 /// # Errors
-/// [`AbcError::Curve`] for a vertex index outside the mesh.
+/// [`AbcError::Triangle`] or [`AbcError::Curve`] for a vertex index outside the mesh.
 pub(super) fn measured_angles(
     mesh: &TriMesh,
     file: &FeaturesFile,
     features: &Path,
 ) -> Result<Vec<Option<f64>>, AbcError> {
-    let d = Dihedrals::new(mesh);
+    let d = Dihedrals::new(mesh)?;
     file.curves.iter().enumerate().map(|(i, raw)| Ok(d.curve(raw, i, features, mesh.vertices.len())?.1)).collect()
 }
 
@@ -205,7 +211,7 @@ pub(super) fn measured_angles(
 pub fn audit(mesh: &TriMesh, features_text: &str, features: &Path, cfg: &AuditConfig) -> Result<ModelAudit, AbcError> {
     let file: FeaturesFile = serde_saphyr::from_str(features_text)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
-    let d = Dihedrals::new(mesh);
+    let d = Dihedrals::new(mesh)?;
     let mut out = ModelAudit { triangles: mesh.triangles.len(), edges: d.edges.len(), ..Default::default() };
     for ts in d.edges.values() {
         match ts.len() {
@@ -314,6 +320,8 @@ mod tests {
         e.push((0, 1, true));
         e.push((2, 3, false));
         e.push((0, 3, true));
+        // A body diagonal is no mesh edge: unmeasurable, it keeps its flag.
+        e.push((0, 7, true));
         let f = features(&e);
         let path = Path::new("cube.yml");
         let ends = |c: &crate::geometry::curves::SharpCurve| {
@@ -327,23 +335,30 @@ mod tests {
             (i.min(j), i.max(j))
         };
         let file = from_parts_with(cube(), &f, path, SharpFlags::File).unwrap();
-        assert_eq!((file.curves.len(), file.smooth.len()), (12, 1));
+        assert_eq!((file.curves.len(), file.smooth.len()), (13, 1));
         assert!(file.curves.iter().any(|c| ends(c) == (0, 3)));
         assert_eq!(ends(&file.smooth[0]), (2, 3));
         let mesh = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(30.0)).unwrap();
-        assert_eq!((mesh.curves.len(), mesh.smooth.len()), (12, 1));
+        assert_eq!((mesh.curves.len(), mesh.smooth.len()), (13, 1));
         let mut sharp: Vec<(usize, usize)> = mesh.curves.iter().map(ends).collect();
         sharp.sort_unstable();
         let mut cube_edges: Vec<(usize, usize)> = CUBE_EDGES.iter().map(|&(a, b)| (a as usize, b as usize)).collect();
+        cube_edges.push((0, 7));
         cube_edges.sort_unstable();
         assert_eq!(sharp, cube_edges);
         assert_eq!(ends(&mesh.smooth[0]), (0, 3));
         let none = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(95.0)).unwrap();
-        assert_eq!((none.curves.len(), none.smooth.len()), (0, 13));
+        assert_eq!((none.curves.len(), none.smooth.len()), (1, 13));
+        assert_eq!(ends(&none.curves[0]), (0, 7));
         for bad in [f64::NAN, -1.0, 180.0] {
             let e = from_parts_with(cube(), &f, path, SharpFlags::MeshAngle(bad)).unwrap_err();
-            assert!(e.to_string().contains("cube.yml") && e.to_string().contains("degrees"), "{e}");
+            assert!(matches!(e, AbcError::SharpAngle(_)) && e.to_string().contains("degrees"), "{e}");
         }
+        // A mesh built in memory whose triangle names a missing vertex: an error, not a panic.
+        let mut broken = cube();
+        broken.triangles[3][1] = 99;
+        let e = from_parts_with(broken, &f, path, SharpFlags::MeshAngle(30.0)).unwrap_err();
+        assert!(e.to_string().contains("triangle 3") && e.to_string().contains("8 vertices"), "{e}");
     }
 
     #[test]

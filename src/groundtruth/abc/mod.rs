@@ -43,6 +43,19 @@ pub enum AbcError {
         /// The parser's message (with line and column).
         reason: String,
     },
+    /// A sharpness angle (for [`SharpFlags::MeshAngle`]) that is not a finite number of degrees
+    /// in [0, 180).
+    #[error("a sharpness angle of {0} degrees is not in [0, 180)")]
+    SharpAngle(f64),
+    /// A triangle names a vertex the mesh lacks (a mesh built in memory; files are checked
+    /// when read).
+    #[error("triangle {triangle} names a vertex outside the mesh's {vertices} vertices")]
+    Triangle {
+        /// Index of the triangle.
+        triangle: usize,
+        /// Vertices in the mesh.
+        vertices: usize,
+    },
     /// A curve is malformed.
     #[error("{path}: curve {index} ({kind}): {reason}")]
     Curve {
@@ -171,19 +184,23 @@ pub fn from_parts(mesh: TriMesh, text: &str, features: &Path) -> Result<GroundTr
 
 /// [`from_parts`], with the `sharp` labels taken as `flags` says.
 ///
+/// With [`SharpFlags::MeshAngle`] a curve the file flags smooth and the mesh finds sharp is
+/// treated as every sharp curve is: a malformed one is an error (a smooth one is only counted
+/// in [`GroundTruth::smooth_skipped`]), one of an unknown type is reported in
+/// [`GroundTruth::unsupported`].
+///
 /// # Errors
-/// As [`load`]; for [`SharpFlags::MeshAngle`], also an angle that is not a finite number of
-/// degrees in [0, 180), and a vertex index outside the mesh in any curve, whatever its flag.
+/// As [`load`]; for [`SharpFlags::MeshAngle`], also [`AbcError::SharpAngle`], a triangle or
+/// a curve naming a vertex outside the mesh (any curve, whatever its flag).
 pub fn from_parts_with(mesh: TriMesh, text: &str, features: &Path, flags: SharpFlags) -> Result<GroundTruth, AbcError> {
+    if let SharpFlags::MeshAngle(deg) = flags
+        && !(deg.is_finite() && (0.0..180.0).contains(&deg))
+    {
+        return Err(AbcError::SharpAngle(deg));
+    }
     let mut file: FeaturesFile = serde_saphyr::from_str(text)
         .map_err(|e| AbcError::Yaml { path: features.to_path_buf(), reason: e.to_string() })?;
     if let SharpFlags::MeshAngle(deg) = flags {
-        if !(deg.is_finite() && (0.0..180.0).contains(&deg)) {
-            return Err(AbcError::Yaml {
-                path: features.to_path_buf(),
-                reason: format!("a sharpness angle of {deg} degrees is not in [0, 180)"),
-            });
-        }
         let angles = audit::measured_angles(&mesh, &file, features)?;
         for (raw, a) in file.curves.iter_mut().zip(angles) {
             if let Some(a) = a {
