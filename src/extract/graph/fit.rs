@@ -450,13 +450,13 @@ pub(crate) fn principal(q: &[V3]) -> (V3, V3, V3, V3) {
 }
 
 /// PCA line, from the smallest to the largest projection.
-fn fit_segment(pts: &[V3]) -> Option<Segment> {
+pub(crate) fn fit_segment(pts: &[V3]) -> Option<Segment> {
+    let first = *pts.first()?;
     let (mean, d, _, _) = principal(pts);
     let t: Vec<f64> = pts.iter().map(|p| (p - mean).dot(&d)).collect();
     let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     // Oriented with the crease's order: the first point nearer `a`.
     let (a, b) = (mean + d * lo, mean + d * hi);
-    let first = pts[0];
     let seg = if (first - a).norm() <= (first - b).norm() { Segment { a, b } } else { Segment { a: b, b: a } };
     (hi > lo).then_some(seg)
 }
@@ -755,6 +755,14 @@ pub(crate) fn bspline_with_ends(b: &BSpline, start: Option<V3>, end: Option<V3>)
 mod tests {
     use super::*;
     use crate::geometry::curves::Curve;
+
+    #[test]
+    fn no_segment_through_no_point_or_one() {
+        assert!(fit_segment(&[]).is_none());
+        assert!(fit_segment(&[V3::new(0.1, 0.2, 0.3)]).is_none());
+        let s = fit_segment(&[V3::zeros(), V3::new(1.0, 0.0, 0.0)]).unwrap();
+        assert_eq!((s.a, s.b), (V3::zeros(), V3::new(1.0, 0.0, 0.0)));
+    }
 
     fn noisy(points: Vec<V3>, amp: f64, seed: u64) -> Vec<V3> {
         use rand::{RngExt, SeedableRng};

@@ -7,8 +7,9 @@
 //!    a cubic B-spline, by a stated criterion (fit error against complexity);
 //! 3. [`corners`](self#corners): broken creases merged, corners where two or more ends meet (at
 //!    the least-squares meeting point of their end lines), open ends that point at a corner
-//!    joined to it, T-junctions (a segment or arc that another crease meets is split there), and
-//!    every end snapped onto its corner;
+//!    joined to it, T-junctions (a segment or arc that another crease meets is split there),
+//!    corners of two segments whose points lie on a round turned into an arc between two
+//!    corners, and every end snapped onto its corner;
 //! 4. open ends of segments and arcs run on over the junction points ahead of them;
 //! 5. the points that no chain took (junction points) join the curve they lie on.
 //!
@@ -237,6 +238,7 @@ pub fn crease_graph(points: &[[f32; 3]], spacing: f64, params: &GraphParams) -> 
     let mut nodes = corners::cluster_corners(&pieces, reach);
     corners::attach_aimed(&pieces, &mut nodes, reach);
     corners::t_junctions(&mut pieces, &mut nodes, &pts, reach, sigma);
+    corners::round_corners(&mut pieces, &mut nodes, &pts, sigma, reach);
     assemble(pieces, &nodes, &pts, len.tau, radius, reach)
 }
 
@@ -820,6 +822,67 @@ mod tests {
             assert!((x.abs() - 0.5).abs() < 0.015 && (y.abs() - 0.5).abs() < 0.015, "{:?}", c.position);
             assert!((z.abs() - 0.05).abs() < 0.015, "a corner between the top and the bottom: {:?}", c.position);
         }
+    }
+
+    #[test]
+    fn a_rounded_corner_becomes_an_arc_between_two_corners() {
+        // Two edges along x and y from a virtual corner at the origin, rounded by a quarter
+        // circle of radius 0.1 (centre (0.1, 0.1), touching the edges at (0.1, 0) and (0, 0.1)),
+        // consolidated points every 0.004 with 0.002 of jitter, at the cloud spacing of 10 000
+        // points (0.028): the round is as small as the neighbourhoods, so its points hold two
+        // directions and no chain takes them.
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let mut j = || rng.random_range(-0.002..0.002);
+        let (r, step) = (0.1f64, 0.004f64);
+        let mut pts: Vec<[f32; 3]> = Vec::new();
+        for k in 0..150 {
+            let s = r + k as f64 * step;
+            pts.push([s as f32, j() as f32, j() as f32]);
+            pts.push([j() as f32, s as f32, j() as f32]);
+        }
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let n = (quarter * r / step).round() as usize;
+        for k in 1..n {
+            let a = -quarter + quarter * k as f64 / n as f64;
+            let (x, y) = (r + r * a.sin() + j(), r - r * a.cos() + j());
+            pts.push([x as f32, y as f32, j() as f32]);
+        }
+        let g = crease_graph(&pts, 0.028, &GraphParams::default());
+        let kinds: Vec<CurveKind> = g.curves.iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds.iter().filter(|k| **k == CurveKind::Segment).count(), 2, "{kinds:?}");
+        let arcs: Vec<&crate::geometry::curves::CircleArc> =
+            g.curves.iter().filter_map(|c| if let SharpCurve::Circle(a) = &c.curve { Some(a) } else { None }).collect();
+        assert_eq!(
+            (kinds.len(), arcs.len()),
+            (3, 1),
+            "{kinds:?} {:?} {:?}",
+            g.corners,
+            g.curves.iter().map(|c| (&c.curve, c.inliers.len())).collect::<Vec<_>>()
+        );
+        let a = arcs[0];
+        assert!((a.radius - r).abs() < 0.01, "{a:?}");
+        assert!((a.center - V3::new(r, r, 0.0)).norm() < 0.01, "{a:?}");
+        // Two corners, at the touching points, each shared by the arc and one segment.
+        assert_eq!(g.corners.len(), 2);
+        for c in &g.corners {
+            let [x, y, z] = c.position;
+            let at =
+                (V3::new(x, y, z) - V3::new(r, 0.0, 0.0)).norm().min((V3::new(x, y, z) - V3::new(0.0, r, 0.0)).norm());
+            assert!(at < 0.01, "{:?}", c.position);
+            assert_eq!(c.curves.len(), 2);
+        }
+        // A sharp corner (the same edges run on to the origin, no round) stays one corner.
+        let mut sharp: Vec<[f32; 3]> = Vec::new();
+        for k in 0..175 {
+            let s = k as f64 * step;
+            sharp.push([s as f32, j() as f32, j() as f32]);
+            sharp.push([j() as f32, s as f32, j() as f32]);
+        }
+        let g = crease_graph(&sharp, 0.028, &GraphParams::default());
+        assert_eq!(g.curves.len(), 2, "{:?}", g.curves.iter().map(|c| c.kind()).collect::<Vec<_>>());
+        assert_eq!(g.corners.len(), 1);
+        assert!(g.corners[0].position.iter().all(|v| v.abs() < 0.01), "{:?}", g.corners[0].position);
     }
 
     #[test]
