@@ -1,6 +1,7 @@
 //! Creases joined into a graph: broken creases merged, corners at the least-squares meeting
-//! point of the crease ends that gather there, T-junctions, and every end snapped onto its
-//! corner so that connected curves share their end points exactly.
+//! point of the crease ends that gather there, T-junctions, rounded corners turned into arcs,
+//! and every end snapped onto its corner so that connected curves share their end points
+//! exactly.
 
 use nalgebra::{Matrix3, Rotation3, Unit};
 
@@ -451,7 +452,8 @@ const ROUND_STEPS: usize = 48;
 /// Parameters a round counts in the criterion against its corner's none: its radius, and the
 /// arc and the second corner it adds (with one, noise on learned points buys rounds that match
 /// nothing: on the first 50 models of each test split the learned curve precision fell 0.7 and
-/// 1.6 points, where three raise it 0.2 and 0.2).
+/// 1.6 points, where three raise it 0.2 and 0.2; on all 200, three lower it 0.5 on the
+/// extruded split and raise it 0.2 on the B-rep split).
 const ROUND_PARAMS: usize = 3;
 
 /// Fits of a round, each after refitting the segments without its points.
@@ -528,13 +530,14 @@ impl Round {
 /// with a corner at each touching point. A round whose radius is comparable with the
 /// neighbourhoods holds two directions in each of them, so its points are junction points
 /// that no chain takes, and the segments, run on to their virtual corner, miss both it and
-/// their own true ends. The round replaces the corner only where it explains the points near
-/// the corner (leftover and the segments' own) better than the corner does by the fit
-/// criterion, point by point ([`ROUND_PARAMS`] parameters more), with at least
-/// [`ROUND_MIN_POINTS`] points along at least half of it. The round is fitted
-/// [`ROUND_PASSES`] times, each time after refitting the segments without its points (points
-/// of the round that a segment took pull its line, and so the corner, towards the round), and
-/// judged on the last.
+/// their own true ends. The round's tangent length is the best of [`ROUND_STEPS`] by least
+/// squares over the points near the corner (leftover and the segments' own), over
+/// [`ROUND_PASSES`] passes, each after the first on segments refitted without the round's
+/// points (points of the round that a segment took pull its line, and so the corner, towards
+/// the round); the arc is rebuilt on the last refit. It replaces the corner only where, on the
+/// last pass, it explains those points better than the corner by the fit criterion, point by
+/// point ([`ROUND_PARAMS`] parameters more), with at least [`ROUND_MIN_POINTS`] points on it
+/// in three of its four quarters.
 pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts: &[V3], sigma: f64, reach: f64) {
     let mut taken = vec![false; pts.len()];
     for p in pieces.iter() {
@@ -542,6 +545,7 @@ pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts:
             taken[i] = true;
         }
     }
+    let leftover: Vec<usize> = (0..pts.len()).filter(|&i| !taken[i]).collect();
     let cap = 3.0 * sigma;
     for k in 0..nodes.len() {
         let (c1, s1, c2, s2) = match (&nodes[k].ends[..], nodes[k].through.is_empty()) {
@@ -559,8 +563,8 @@ pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts:
             continue;
         };
         let free: Vec<usize> =
-            (0..pts.len()).filter(|&i| !taken[i] && (pts[i] - corner).norm() <= 2.0 * reach).collect();
-        let mut choice: Option<(Round, f64, [Segment; 2])> = None;
+            leftover.iter().copied().filter(|&i| !taken[i] && (pts[i] - corner).norm() <= 2.0 * reach).collect();
+        let mut choice: Option<(f64, [Segment; 2])> = None;
         for pass in 0..ROUND_PASSES {
             let Some(round) = Round::new(corner, u1, u2) else { break };
             let t_max = (2.0 * reach).min(0.7 * (f1 - corner).norm()).min(0.7 * (f2 - corner).norm());
@@ -607,60 +611,75 @@ pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts:
                 if s2 == 0 { l2 } else { Segment { a: l2.b, b: l2.a } },
             ];
             if pass + 1 == ROUND_PASSES {
-                choice = Some((round, t, lines));
+                choice = Some((t, lines));
             } else {
                 let end = |l: &Segment, side: usize| end_of(&SharpCurve::Segment(*l), side);
                 corner = meeting_point(&[end(&lines[0], s1), end(&lines[1], s2)], MU);
-                let (Some(v1), Some(v2)) = ((f1 - corner).try_normalize(1e-12), (f2 - corner).try_normalize(1e-12))
-                else {
-                    break;
-                };
-                let dir = |l: &Segment, v: V3| {
-                    let d = (l.b - l.a).normalize();
-                    if d.dot(&v) < 0.0 { -d } else { d }
-                };
-                (u1, u2) = (dir(&lines[0], v1), dir(&lines[1], v2));
+                (u1, u2) = (outward(&lines[0], f1 - corner), outward(&lines[1], f2 - corner));
             }
         }
-        let Some((round, t, lines)) = choice else { continue };
+        // The round again from the last lines, so that it touches them exactly.
+        let Some((t, lines)) = choice else { continue };
+        let end = |l: &Segment, side: usize| end_of(&SharpCurve::Segment(*l), side);
+        let corner = meeting_point(&[end(&lines[0], s1), end(&lines[1], s2)], MU);
+        let Some(round) = Round::new(corner, outward(&lines[0], f1 - corner), outward(&lines[1], f2 - corner)) else {
+            continue;
+        };
         let Some(arc) = round.arc(t) else { continue };
         let angle = |p: &V3| (p - arc.center).dot(&arc.y_axis).atan2((p - arc.center).dot(&arc.x_axis));
-        // The arc's points: the points nearest its arc within the cap, spread along it; the
-        // segments' own points between their touching point and the corner go to the arc too.
+        // The arc's points: the leftover points nearest its arc within the cap, and the
+        // segments' own points between their touching point and the corner that are; the
+        // segments' others there are left to the leftover step.
         let near_arc = |i: &usize| matches!(round.distance(&pts[*i], t), (d, true) if d <= cap);
         let on_arc: Vec<usize> = free.iter().copied().filter(near_arc).collect();
         let (mut m1, mut m2, mut arc_members) = (Vec::new(), Vec::new(), on_arc.clone());
         for (c, u, m) in [(c1, round.u1, &mut m1), (c2, round.u2, &mut m2)] {
             for &i in &pieces[c].members {
-                if (pts[i] - round.corner).dot(&u) < t { arc_members.push(i) } else { m.push(i) }
+                if (pts[i] - round.corner).dot(&u) >= t {
+                    m.push(i);
+                } else if near_arc(&i) {
+                    arc_members.push(i);
+                }
             }
         }
-        let (lo, hi) =
-            arc_members.iter().filter(|&i| near_arc(i)).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
-                let a = angle(&pts[i]);
-                (lo.min(a), hi.max(a))
-            });
-        if arc_members.len() < ROUND_MIN_POINTS || hi - lo < 0.5 * arc.sweep || m1.len() < 3 || m2.len() < 3 {
+        // Spread along it: points in at least three of its four quarters.
+        let mut quarters = [false; 4];
+        for &i in &arc_members {
+            quarters[((angle(&pts[i]) / arc.sweep * 4.0).floor().clamp(0.0, 3.0)) as usize] = true;
+        }
+        let spread = quarters.iter().filter(|q| **q).count();
+        if arc_members.len() < ROUND_MIN_POINTS || spread < 3 || m1.len() < 3 || m2.len() < 3 {
             continue;
         }
         arc_members.sort_by(|&i, &j| angle(&pts[i]).total_cmp(&angle(&pts[j])));
-        let curve = SharpCurve::Circle(arc);
-        let q: Vec<V3> = arc_members.iter().map(|&i| pts[i]).collect();
-        let rms = super::fit::rms_of(&curve, &q);
-        let cost = super::fit::cost(q.len(), rms, sigma, param_count(&curve));
         for &i in &on_arc {
             taken[i] = true;
         }
         for (c, m, l) in [(c1, m1, lines[0]), (c2, m2, lines[1])] {
-            pieces[c].members = m;
-            pieces[c].fit.curve = SharpCurve::Segment(l);
+            pieces[c] = piece(SharpCurve::Segment(l), m, pts, sigma);
         }
-        let id = pieces.len();
+        let curve = SharpCurve::Circle(arc);
         let (t1, t2) = (curve.curve().point(0.0), curve.curve().point(1.0));
-        pieces.push(Piece { fit: Fit { curve, rms, cost }, members: arc_members });
+        let id = pieces.len();
+        pieces.push(piece(curve, arc_members, pts, sigma));
         nodes[k] = Node { position: t1, ends: vec![(c1, s1), (id, 0)], through: Vec::new() };
         nodes.push(Node { position: t2, ends: vec![(id, 1), (c2, s2)], through: Vec::new() });
     }
+}
+
+/// The unit direction of segment `l`, pointing the way of `towards` (zero when degenerate, which
+/// [`Round::new`] rejects).
+fn outward(l: &Segment, towards: V3) -> V3 {
+    let d = (l.b - l.a).try_normalize(1e-12).unwrap_or_else(V3::zeros);
+    if d.dot(&towards) < 0.0 { -d } else { d }
+}
+
+/// A piece of `curve` and its points, with their fit measures.
+fn piece(curve: SharpCurve, members: Vec<usize>, pts: &[V3], sigma: f64) -> Piece {
+    let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
+    let rms = super::fit::rms_of(&curve, &q);
+    let cost = super::fit::cost(q.len(), rms, sigma, param_count(&curve));
+    Piece { fit: Fit { curve, rms, cost }, members }
 }
 
 /// A segment, arc or elliptic arc cut at parameter `t` (point `x`) into two, each keeping the
@@ -700,13 +719,7 @@ fn split(p: &Piece, t: f64, x: V3, pts: &[V3], sigma: f64) -> Option<(Piece, Pie
     if m1.len() < 3 || m2.len() < 3 {
         return None;
     }
-    let mk = |curve: SharpCurve, members: Vec<usize>| {
-        let q: Vec<V3> = members.iter().map(|&i| pts[i]).collect();
-        let rms = super::fit::rms_of(&curve, &q);
-        let cost = super::fit::cost(q.len(), rms, sigma, param_count(&curve));
-        Piece { fit: Fit { curve, rms, cost }, members }
-    };
-    Some((mk(c1, m1), mk(c2, m2)))
+    Some((piece(c1, m1, pts, sigma), piece(c2, m2, pts, sigma)))
 }
 
 /// The similarity (rotation, uniform scale, translation) taking `p0 → q0` and `p1 → q1` with

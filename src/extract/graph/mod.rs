@@ -886,6 +886,52 @@ mod tests {
     }
 
     #[test]
+    fn a_short_edge_rounded_at_both_ends_gives_both_rounds() {
+        // A U: two sides 0.6 high, 0.35 apart, joined by a bottom edge through two rounds of
+        // radius 0.1, so the bottom keeps 0.15 between its touching points; points every 0.004
+        // with 0.002 of jitter, at the spacing of 10 000 points. Each round takes a share of the
+        // bottom edge's points, and the second must still find the first's lines.
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        let mut j = || rng.random_range(-0.002..0.002);
+        let (r, w, h, step) = (0.1f64, 0.35f64, 0.6f64, 0.004f64);
+        let mut pts: Vec<[f32; 3]> = Vec::new();
+        let mut push =
+            |x: f64, y: f64, jx: f64, jy: f64, jz: f64| pts.push([(x + jx) as f32, (y + jy) as f32, jz as f32]);
+        let line = |a: f64, b: f64| (0..=((b - a) / step).round() as usize).map(move |k| a + k as f64 * step);
+        for y in line(r, h) {
+            push(0.0, y, j(), j(), j());
+            push(w, y, j(), j(), j());
+        }
+        for x in line(r, w - r) {
+            push(x, 0.0, j(), j(), j());
+        }
+        let quarter = std::f64::consts::FRAC_PI_2;
+        let n = (quarter * r / step).round() as usize;
+        for k in 1..n {
+            let a = quarter * k as f64 / n as f64;
+            // Left round about (r, r) from (0, r) to (r, 0); right one mirrored about x = w / 2.
+            let (x, y) = (r - r * a.cos(), r - r * a.sin());
+            push(x, y, j(), j(), j());
+            push(w - x, y, j(), j(), j());
+        }
+        let g = crease_graph(&pts, 0.028, &GraphParams::default());
+        let kinds: Vec<CurveKind> = g.curves.iter().map(|c| c.kind()).collect();
+        assert_eq!(kinds.iter().filter(|k| **k == CurveKind::Segment).count(), 3, "{kinds:?}");
+        assert_eq!(kinds.iter().filter(|k| **k == CurveKind::Arc).count(), 2, "{kinds:?}");
+        // Four corners at the touching points; every round ends at two of them.
+        let touch = [[0.0, r], [r, 0.0], [w - r, 0.0], [w, r]];
+        assert_eq!(g.corners.len(), 4);
+        for c in &g.corners {
+            let off = touch.iter().map(|t| ((c.position[0] - t[0]).powi(2) + (c.position[1] - t[1]).powi(2)).sqrt());
+            assert!(off.fold(f64::INFINITY, f64::min) < 0.01, "{:?}", c.position);
+        }
+        for c in g.curves.iter().filter(|c| c.kind() == CurveKind::Arc) {
+            assert!(c.ends.iter().all(|e| e.is_some()), "{:?}", c.ends);
+        }
+    }
+
+    #[test]
     fn a_box_gives_twelve_segments_and_eight_three_way_corners() {
         let pts = box_edges(0.01, 0.002);
         let g = crease_graph(&pts, 0.02, &GraphParams::default());
