@@ -613,16 +613,13 @@ pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts:
             if pass + 1 == ROUND_PASSES {
                 choice = Some((t, lines));
             } else {
-                let end = |l: &Segment, side: usize| end_of(&SharpCurve::Segment(*l), side);
-                corner = meeting_point(&[end(&lines[0], s1), end(&lines[1], s2)], MU);
-                (u1, u2) = (outward(&lines[0], f1 - corner), outward(&lines[1], f2 - corner));
+                (corner, u1, u2) = corner_of(&lines, [s1, s2], [f1, f2]);
             }
         }
         // The round again from the last lines, so that it touches them exactly.
         let Some((t, lines)) = choice else { continue };
-        let end = |l: &Segment, side: usize| end_of(&SharpCurve::Segment(*l), side);
-        let corner = meeting_point(&[end(&lines[0], s1), end(&lines[1], s2)], MU);
-        let Some(round) = Round::new(corner, outward(&lines[0], f1 - corner), outward(&lines[1], f2 - corner)) else {
+        let (corner, v1, v2) = corner_of(&lines, [s1, s2], [f1, f2]);
+        let Some(round) = Round::new(corner, v1, v2) else {
             continue;
         };
         let Some(arc) = round.arc(t) else { continue };
@@ -665,6 +662,14 @@ pub(crate) fn round_corners(pieces: &mut Vec<Piece>, nodes: &mut Vec<Node>, pts:
         nodes[k] = Node { position: t1, ends: vec![(c1, s1), (id, 0)], through: Vec::new() };
         nodes.push(Node { position: t2, ends: vec![(id, 1), (c2, s2)], through: Vec::new() });
     }
+}
+
+/// The meeting point of two segments' lines, ending there at `sides`, and each line's unit
+/// direction from it towards its segment's far end in `far`.
+fn corner_of(lines: &[Segment; 2], sides: [usize; 2], far: [V3; 2]) -> (V3, V3, V3) {
+    let end = |k: usize| end_of(&SharpCurve::Segment(lines[k]), sides[k]);
+    let corner = meeting_point(&[end(0), end(1)], MU);
+    (corner, outward(&lines[0], far[0] - corner), outward(&lines[1], far[1] - corner))
 }
 
 /// The unit direction of segment `l`, pointing the way of `towards` (zero when degenerate, which
